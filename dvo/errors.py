@@ -1,0 +1,33 @@
+"""Exceptions for mistakes a user can make: each message names the file and line or frame."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class DvoError(Exception):
+    """Base class of every error caused by user input (files, options)."""
+
+
+class FormatError(DvoError):
+    """A file does not follow its format.
+
+    Args:
+        path: the file.
+        message: what is wrong.
+        line: 1-based line number, when the problem sits on one line.
+    """
+
+    def __init__(self, path: str | Path, message: str, line: int | None = None) -> None:
+        self.path = Path(path)
+        self.line = line
+        where = f"{self.path}:{line}" if line is not None else f"{self.path}"
+        super().__init__(f"{where}: {message}")
+
+
+class DataError(DvoError):
+    """A dataset on disk is incomplete or inconsistent (missing frames, counts that differ, ...)."""
+
+
+class ConfigError(DvoError):
+    """An option or a combination of options is invalid."""
