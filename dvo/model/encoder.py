@@ -1,0 +1,143 @@
+"""Encoder F(I_{t-1}, I_t) -> X_t: the first nine conv layers of FlowNetS (the paper's Sec. 3.1).
+
+Layer names follow FlowNetPytorch (`conv1.0.weight`, `conv3_1.1.running_mean`, ...), so its checkpoints
+load as they are (`load_flownet_weights`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from dvo.errors import ConfigError
+from dvo.model.layers import conv, init_msra, scaled
+
+FLOWNET_MEAN = (0.45, 0.432, 0.411)  # mean RGB colour FlowNetS was trained with, for images in [0, 1]
+
+# (name, in channels, out channels, kernel, stride) of FlowNetS conv1..conv6 at width 1.
+FLOWNET_LAYERS = (
+    ("conv1", 6, 64, 7, 2),
+    ("conv2", 64, 128, 5, 2),
+    ("conv3", 128, 256, 5, 2),
+    ("conv3_1", 256, 256, 3, 1),
+    ("conv4", 256, 512, 3, 2),
+    ("conv4_1", 512, 512, 3, 1),
+    ("conv5", 512, 512, 3, 2),
+    ("conv5_1", 512, 512, 3, 1),
+    ("conv6", 512, 1024, 3, 2),
+)
+PYRAMID_LAYERS = ("conv2", "conv3_1", "conv4_1", "conv5_1", "conv6")  # the skips FlowNetS's decoder reads
+DOWNSAMPLING = 64  # X_t is H/64 x W/64
+
+# Keys of a full FlowNetS checkpoint that are not part of the encoder (conv6_1 and the decoder).
+DECODER_PREFIXES = ("conv6_1.", "deconv", "predict_flow", "upsampled_flow")
+# Prefixes that wrap the encoder's keys in checkpoints: DataParallel, LightningModule, our networks.
+WRAPPER_PREFIXES = ("module.", "model.")
+ENCODER_PREFIX = "encoder."
+
+
+class WeightsError(ConfigError):
+    """A checkpoint does not fit the encoder: lists the missing, unexpected and mis-shaped keys."""
+
+    def __init__(self, source: str, missing: list[str], unexpected: list[str], mismatched: list[str]) -> None:
+        self.missing, self.unexpected, self.mismatched = missing, unexpected, mismatched
+        parts = [f"{source}: checkpoint does not fit the FlowNetS encoder"]
+        for label, keys in (("missing", missing), ("unexpected", unexpected), ("wrong shape", mismatched)):
+            if keys:
+                parts.append(f"{label} keys: {', '.join(keys)}")
+        parts.append("(check the encoder's batch_norm and width options against the checkpoint)")
+        super().__init__("; ".join(parts))
+
+
+class FlowNetEncoder(nn.Module):
+    """FlowNetS conv1..conv6, each conv + [batch norm] + LeakyReLU(0.1).
+
+    Args:
+        width: multiplier on every channel count (1 gives FlowNetS's 64 ... 1024).
+        batch_norm: FlowNetS-BN layers (convs without bias followed by BatchNorm2d).
+    """
+
+    def __init__(self, width: float = 1.0, batch_norm: bool = False) -> None:
+        super().__init__()
+        for name, c_in, c_out, k, s in FLOWNET_LAYERS:
+            c_in = c_in if name == "conv1" else scaled(c_in, width)
+            self.add_module(name, conv(c_in, scaled(c_out, width), k, s, batch_norm))
+        self.out_channels = scaled(FLOWNET_LAYERS[-1][2], width)
+        init_msra(self)  # as FlowNetS; pretrained weights replace it
+        self.register_buffer("mean", torch.tensor(FLOWNET_MEAN * 2).view(1, 6, 1, 1), persistent=False)
+
+    def pyramid(self, pairs: torch.Tensor) -> list[torch.Tensor]:
+        """Features of conv2, conv3_1, conv4_1, conv5_1, conv6 (finest first).
+
+        Args:
+            pairs: (N, 6, H, W) two RGB images in [0, 1] stacked along channels.
+        """
+        x = pairs - self.mean
+        out = []
+        for name, *_ in FLOWNET_LAYERS:
+            x = getattr(self, name)(x)
+            if name in PYRAMID_LAYERS:
+                out.append(x)
+        return out
+
+    def forward(self, pairs: torch.Tensor) -> torch.Tensor:
+        """X_t = F(I_{t-1}, I_t).
+
+        Args:
+            pairs: (N, 6, H, W) in [0, 1].
+
+        Returns:
+            (N, C, ceil(H/64), ceil(W/64)), C = 1024 * width.
+        """
+        if pairs.dim() != 4 or pairs.shape[1] != 6:
+            raise ValueError(f"pairs must have shape (N, 6, H, W), got {tuple(pairs.shape)}")
+        return self.pyramid(pairs)[-1]
+
+
+def _encoder_keys(state: Mapping[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """The encoder's entries of a checkpoint's state dict, with wrapper prefixes stripped."""
+    stripped = {}
+    for key, value in state.items():
+        while key.startswith(WRAPPER_PREFIXES):
+            key = key.split(".", 1)[1]
+        stripped[key] = value
+    if any(key.startswith(ENCODER_PREFIX) for key in stripped):  # one of our networks: keep its encoder
+        stripped = {k.removeprefix(ENCODER_PREFIX): v for k, v in stripped.items() if k.startswith(ENCODER_PREFIX)}
+    return {k: v for k, v in stripped.items() if not k.startswith(DECODER_PREFIXES)}
+
+
+def load_flownet_weights(encoder: FlowNetEncoder, source: str | Path | Mapping[str, torch.Tensor]) -> FlowNetEncoder:
+    """Load FlowNetS weights into `encoder`, in place.
+
+    Accepts a FlowNetPytorch checkpoint (`.pth.tar` holding `state_dict`, with or without batch norm), a
+    checkpoint of our own (Lightning `.ckpt`, keys `model.encoder.conv1.0.weight`, ...), or a state dict.
+    Decoder keys of a full FlowNetS (conv6_1, deconv*, predict_flow*, upsampled_flow*) are ignored; a
+    `num_batches_tracked` absent from old BN checkpoints keeps the encoder's value. Files are read with
+    `weights_only=True`.
+
+    Raises:
+        WeightsError: keys missing, unexpected, or of the wrong shape.
+    """
+    name = str(source) if isinstance(source, str | Path) else "state dict"
+    if isinstance(source, str | Path):
+        try:
+            source = torch.load(source, map_location="cpu", weights_only=True)
+        except (OSError, RuntimeError) as err:
+            raise ConfigError(f"{name}: cannot read checkpoint: {err}") from err
+    state = source.get("state_dict", source)
+    state = _encoder_keys(state)
+    own = encoder.state_dict()
+    missing = [k for k in own if k not in state and not k.endswith("num_batches_tracked")]
+    unexpected = [k for k in state if k not in own]
+    mismatched = [
+        f"{k} {tuple(state[k].shape)} != {tuple(v.shape)}"
+        for k, v in own.items()
+        if k in state and state[k].shape != v.shape
+    ]
+    if missing or unexpected or mismatched:
+        raise WeightsError(name, missing, unexpected, mismatched)
+    encoder.load_state_dict({**own, **state})
+    return encoder

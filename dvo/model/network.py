@@ -1,0 +1,180 @@
+"""AdaptiveMemoryVO: encoder -> Tracking -> Remembering -> Refining (the paper's Fig. 2).
+
+    X_t         = F(I_{t-1}, I_t)                       encoder (FlowNetS conv1..conv6)
+    O_t, H_t    = U(X_t, H_{t-1});  P_{t-1,t} = SE3(O_t)  Tracking
+    M           = Remember(H_1 .. H_{T-1}; motion)      Remembering (whole window: past and future views)
+    P_{0,t}     = Refine(X_t, M; O^A_{t-1})             Refining
+
+The memory is built from the whole window before Refining runs, so each absolute pose draws on past and
+future views of the window (the paper's Fig. 3b).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import torch
+from torch import nn
+
+from dvo.errors import ConfigError
+from dvo.geometry import integrate, pose_from_vec, vec_from_pose
+from dvo.model.encoder import FlowNetEncoder, load_flownet_weights
+from dvo.model.layers import scaled
+from dvo.model.memory import Rule, remember, select
+from dvo.model.refining import BetaNorm, FirstGuidance, Refining
+from dvo.model.tracking import Tracking
+
+HEAD_CHANNELS = 256  # hidden channels of the SE(3) heads at width 1
+
+
+class Mode(str, Enum):
+    """Ablations of the paper's Table 4."""
+
+    TRACKING = "tracking"  # no memory, no Refining: absolute poses compose the relative ones
+    NO_TEMPORAL = "no_temporal"  # alpha uniform over the filled slots
+    NO_SPATIAL = "no_spatial"  # beta = 1
+    FULL = "full"
+
+
+class MemoryMotion(str, Enum):
+    """Which relative poses drive the memory selection when ground truth is passed to `forward`."""
+
+    GT = "gt"
+    PRED = "pred"
+
+
+@dataclass
+class VOOutput:
+    """The network's output for a batch of windows (docs/architecture.md).
+
+    Attributes:
+        rel_vec: (B, T-1, 6) Tracking's relative pose vectors P_{t-1,t} (translation, axis-angle).
+        rel_poses: (B, T-1, 4, 4) the same as matrices.
+        abs_vec: (B, T-1, 6) Refining's absolute pose vectors P_{0,t}, t = 1..T-1 (`tracking` mode: of the
+            composed relative poses).
+        abs_poses: (B, T, 4, 4) the window's trajectory, `abs_poses[:, 0] = I`.
+        alpha: (B, T-1, N) temporal attention, or None in `tracking` mode.
+        beta: (B, T-1, N, C) channel attention, or None.
+        stored: (B, T-1) bool, which H_t entered the memory, or None.
+        slot_frame: (B, N) int64, which step t-1 each memory slot holds (-1: empty), or None; maps
+            alpha's slots to frames for plots.
+    """
+
+    rel_vec: torch.Tensor
+    rel_poses: torch.Tensor
+    abs_vec: torch.Tensor
+    abs_poses: torch.Tensor
+    alpha: torch.Tensor | None = None
+    beta: torch.Tensor | None = None
+    stored: torch.Tensor | None = None
+    slot_frame: torch.Tensor | None = None
+
+
+def _choice(enum: type[Enum], value: str, option: str) -> Enum:
+    try:
+        return enum(value)
+    except ValueError:
+        choices = ", ".join(repr(e.value) for e in enum)
+        raise ConfigError(f"{option} must be one of {choices}, got {value!r}") from None
+
+
+class AdaptiveMemoryVO(nn.Module):
+    """Deep visual odometry with adaptive memory.
+
+    Args:
+        mode: "tracking" | "no_temporal" | "no_spatial" | "full".
+        width: multiplier on every channel count (encoder 64..1024, ConvLSTM hidden channels = the
+            encoder's C, SE(3) heads); 1 is the paper's network.
+        memory_size: N, slots of the memory.
+        theta_rot: rotation threshold of the memory selection, rad (paper: KITTI 0.005, TUM 0.01).
+        theta_trans: translation threshold, m (paper: KITTI 0.6, TUM 0.01).
+        memory_motion: "gt" - the `motion` passed to `forward` (ground truth in training) drives the
+            selection; "pred" - always Tracking's detached predictions (as at test time).
+        memory_rule: "or" (either threshold) | "and" (both).
+        batch_norm: FlowNetS-BN encoder.
+        beta_norm: "softmax" | "sigmoid" | "cosine", see `dvo.model.refining`.
+        first_guidance: "tracking" | "zeros", see `dvo.model.refining`.
+        encoder_weights: FlowNetS checkpoint loaded into the encoder (`load_flownet_weights`), or None.
+    """
+
+    def __init__(
+        self,
+        mode: str = "full",
+        width: float = 1.0,
+        memory_size: int = 11,
+        theta_rot: float = 0.005,
+        theta_trans: float = 0.6,
+        memory_motion: str = "gt",
+        memory_rule: str = "or",
+        batch_norm: bool = False,
+        beta_norm: str = "softmax",
+        first_guidance: str = "tracking",
+        encoder_weights: str | None = None,
+    ) -> None:
+        super().__init__()
+        if width <= 0 or memory_size < 1 or theta_rot < 0 or theta_trans < 0:
+            raise ConfigError(
+                f"need width > 0, memory_size >= 1, thresholds >= 0; got width={width}, "
+                f"memory_size={memory_size}, theta_rot={theta_rot}, theta_trans={theta_trans}"
+            )
+        self.mode = _choice(Mode, mode, "mode")
+        self.memory_motion = _choice(MemoryMotion, memory_motion, "memory_motion")
+        self.memory_rule = _choice(Rule, memory_rule, "memory_rule")
+        self.memory_size, self.theta_rot, self.theta_trans = memory_size, theta_rot, theta_trans
+        self.encoder = FlowNetEncoder(width, batch_norm)
+        if encoder_weights is not None:
+            load_flownet_weights(self.encoder, encoder_weights)
+        C, head = self.encoder.out_channels, scaled(HEAD_CHANNELS, width)
+        self.tracking = Tracking(C, head)
+        if self.mode is not Mode.TRACKING:
+            self.refining = Refining(
+                C,
+                head,
+                temporal=self.mode is not Mode.NO_TEMPORAL,
+                spatial=self.mode is not Mode.NO_SPATIAL,
+                beta_norm=_choice(BetaNorm, beta_norm, "beta_norm"),
+                first_guidance=_choice(FirstGuidance, first_guidance, "first_guidance"),
+            )
+
+    def encode(self, images: torch.Tensor) -> torch.Tensor:
+        """X_t = F(I_{t-1}, I_t) for every consecutive pair.
+
+        Args:
+            images: (B, T, 3, H, W) in [0, 1], T >= 2.
+
+        Returns:
+            (B, T-1, C, ceil(H/64), ceil(W/64)).
+        """
+        if images.dim() != 5 or images.shape[2] != 3 or images.shape[1] < 2:
+            raise ValueError(f"images must have shape (B, T >= 2, 3, H, W), got {tuple(images.shape)}")
+        pairs = torch.cat([images[:, :-1], images[:, 1:]], 2)
+        return self.encoder(pairs.flatten(0, 1)).unflatten(0, pairs.shape[:2])
+
+    def forward(self, images: torch.Tensor, motion: torch.Tensor | None = None) -> VOOutput:
+        """Poses of a batch of windows.
+
+        Args:
+            images: (B, T, 3, H, W) in [0, 1], T >= 2.
+            motion: (B, T-1, 4, 4) relative poses for the memory selection (used when
+                `memory_motion="gt"`); None uses Tracking's detached predictions.
+        """
+        return self.forward_features(self.encode(images), motion)
+
+    def forward_features(self, X: torch.Tensor, motion: torch.Tensor | None = None) -> VOOutput:
+        """`forward` from encoder features X (B, T-1, C, h, w), as `StreamingVO` calls it."""
+        O, rel_vec = self.tracking(X)
+        rel_poses = pose_from_vec(rel_vec)
+        if self.mode is Mode.TRACKING:
+            abs_poses = integrate(rel_poses)
+            return VOOutput(rel_vec, rel_poses, vec_from_pose(abs_poses[:, 1:]), abs_poses)
+        if motion is None or self.memory_motion is MemoryMotion.PRED:
+            motion = rel_poses.detach()
+        elif motion.shape != rel_poses.shape:
+            raise ValueError(f"motion must have shape {tuple(rel_poses.shape)}, got {tuple(motion.shape)}")
+        stored = select(motion, self.theta_rot, self.theta_trans, self.memory_rule)
+        memory = remember(O, stored, self.memory_size)
+        abs_vec, alpha, beta = self.refining(X, memory, O[:, 0])
+        identity = torch.eye(4, dtype=abs_vec.dtype, device=abs_vec.device).expand(X.shape[0], 1, 4, 4)
+        abs_poses = torch.cat([identity, pose_from_vec(abs_vec)], 1)
+        return VOOutput(rel_vec, rel_poses, abs_vec, abs_poses, alpha, beta, stored, memory.frame)
