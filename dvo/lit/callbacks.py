@@ -1,0 +1,120 @@
+"""Callbacks: run results for sweeps, and the sequence-length and attention-ablation sweeps.
+
+The two sweep callbacks re-run the validation sequences after each validation with other settings
+(window length; temporal or spatial attention switched off) and log one table per validation:
+`val_seq_len/T{n}/{metric}` and `val_ablation/{mode}/{metric}` scalars plus a wandb table when wandb
+logs the run.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import lightning as L
+import torch
+from lightning.pytorch.loggers import WandbLogger
+
+from dvo.lit.evaluation import evaluate_sequences
+from dvo.model.network import AdaptiveMemoryVO, Mode
+
+
+def _scalars(metrics: dict[str, Any], prefix: str) -> dict[str, float]:
+    out = {}
+    for key, value in metrics.items():
+        if isinstance(value, torch.Tensor) and value.numel() == 1:
+            value = value.item()
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            out[f"{key.removeprefix(prefix)}"] = float(value)
+    return out
+
+
+class ResultsCallback(L.Callback):
+    """Writes `results.json` in the run directory: `fit` (status, step, last validation values) and
+    `test` (the test values). Sweeps and `dvo tune` read it to know which runs are finished."""
+
+    def _update(self, trainer: L.Trainer, key: str, values: dict[str, Any]) -> None:
+        if not trainer.is_global_zero:
+            return
+        path = Path(trainer.default_root_dir) / "results.json"
+        results = json.loads(path.read_text()) if path.is_file() else {}
+        results[key] = values
+        tmp = path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
+        tmp.replace(path)
+
+    def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        finished = not trainer.interrupted and (trainer.max_steps < 0 or trainer.global_step >= trainer.max_steps)
+        metrics = {k: v for k, v in _scalars(trainer.callback_metrics, "").items() if k.startswith("val/")}
+        self._update(
+            trainer,
+            "fit",
+            {"status": "finished" if finished else "stopped", "global_step": trainer.global_step, "val": metrics},
+        )
+
+    def on_test_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        metrics = {k: v for k, v in _scalars(trainer.callback_metrics, "").items() if k.startswith("test/")}
+        self._update(trainer, "test", metrics)
+
+
+@contextmanager
+def ablated(network: AdaptiveMemoryVO, mode: str) -> Iterator[None]:
+    """Temporarily evaluate a `full` network as `no_temporal` or `no_spatial` (or `full`)."""
+    if network.mode is not Mode.FULL:
+        raise ValueError(f"attention ablation needs a network in 'full' mode, got {network.mode.value!r}")
+    refining = network.refining
+    saved = refining.temporal, refining.spatial
+    refining.temporal = mode != Mode.NO_TEMPORAL.value
+    refining.spatial = mode != Mode.NO_SPATIAL.value
+    try:
+        yield
+    finally:
+        refining.temporal, refining.spatial = saved
+
+
+class _SweepCallback(L.Callback):
+    """Evaluates the validation sequences under several settings after each validation epoch."""
+
+    table_name = ""
+
+    def settings(self, pl_module: L.LightningModule) -> list[tuple[str, dict[str, Any]]]:
+        raise NotImplementedError
+
+    def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if trainer.sanity_checking:
+            return
+        rows = []
+        for label, options in self.settings(pl_module):
+            metrics = evaluate_sequences(pl_module, trainer.val_dataloaders, **options)
+            rows.append((label, metrics))
+            pl_module.log_dict({f"{self.table_name}/{label}/{k}": v for k, v in metrics.items()}, sync_dist=False)
+        columns = sorted({k for _, m in rows for k in m})
+        for logger in trainer.loggers:
+            if isinstance(logger, WandbLogger):
+                data = [[label, *(m.get(c, math.nan) for c in columns)] for label, m in rows]
+                logger.log_table(key=self.table_name, columns=["setting", *columns], data=data)
+
+
+class SeqLenSweep(_SweepCallback):
+    """Validation at several window lengths (paper: 5, 7, 9, 11 frames)."""
+
+    table_name = "val_seq_len"
+
+    def __init__(self, lengths: list[int] | None = None) -> None:
+        self.lengths = list(lengths or [5, 7, 9, 11])
+
+    def settings(self, pl_module: L.LightningModule) -> list[tuple[str, dict[str, Any]]]:
+        return [(f"T{n}", {"seq_len": n}) for n in self.lengths]
+
+
+class AttentionAblationSweep(_SweepCallback):
+    """Validation of a `full` network with temporal or spatial attention switched off."""
+
+    table_name = "val_ablation"
+
+    def settings(self, pl_module: L.LightningModule) -> list[tuple[str, dict[str, Any]]]:
+        return [(m.value, {"ablation": m.value}) for m in (Mode.NO_TEMPORAL, Mode.NO_SPATIAL, Mode.FULL)]

@@ -1,0 +1,125 @@
+"""`dvo fit | validate | test | predict`: the LightningCLI application.
+
+On top of LightningCLI this adds the run directory (`runs/<name>/`, see `dvo.lit.run`): loggers
+(CSV always, wandb offline unless `--wandb false` or `WANDB_MODE=disabled`), checkpoints (`last.ckpt`
+every `--save_every_n_steps` steps and at the end, `best.ckpt` by validation t_rel), atomic saves,
+and automatic resume: relaunching the same command continues from `runs/<name>/checkpoints/last.ckpt`
+with the same wandb run id and step counter.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+from jsonargparse import Namespace
+from lightning.pytorch import Trainer
+from lightning.pytorch.callbacks import Callback, ModelCheckpoint
+from lightning.pytorch.cli import LightningArgumentParser, LightningCLI, SaveConfigCallback
+from lightning.pytorch.loggers import CSVLogger, Logger, WandbLogger
+
+from dvo.lit.checkpoint_io import AtomicCheckpointIO
+from dvo.lit.run import RunDir, run_name
+
+MONITOR = "val/t_rel"  # the checkpoint kept as best.ckpt; lower is better
+
+
+class RunConfigCallback(SaveConfigCallback):
+    """Writes the resolved configuration to `runs/<name>/config.yaml` (rank 0, before fit/test)."""
+
+    def setup(self, trainer: Trainer, pl_module: Any, stage: str) -> None:
+        if trainer.is_global_zero:
+            path = Path(trainer.default_root_dir) / self.config_filename
+            path.parent.mkdir(parents=True, exist_ok=True)
+            self.parser.save(self.config, path, skip_none=False, overwrite=True, multifile=False)
+
+
+class DvoCLI(LightningCLI):
+    """LightningCLI with run directories, default loggers and checkpoints, and auto-resume."""
+
+    def add_arguments_to_parser(self, parser: LightningArgumentParser) -> None:
+        parser.add_argument("--name", type=str | None, default=None, help="Run name (default: <config>-<hash>)")
+        parser.add_argument("--runs_dir", type=str, default="runs", help="Folder holding the run directories")
+        parser.add_argument("--group", type=str | None, default=None, help="wandb group (sweeps set it)")
+        parser.add_argument("--wandb", type=bool, default=True, help="Log to wandb (offline unless WANDB_MODE)")
+        parser.add_argument("--save_every_n_steps", type=int, default=200, help="last.ckpt interval in steps")
+
+    def before_instantiate_classes(self) -> None:
+        cfg = self.config[self.subcommand]
+        flat = _plain(cfg)
+        files = [str(p) for p in (cfg.get("config") or [])]
+        self.run = RunDir(Path(cfg.runs_dir) / (cfg.name or run_name(flat, files)))
+        if self.subcommand == "fit" and cfg.get("ckpt_path") is None and self.run.last_checkpoint.is_file():
+            cfg.ckpt_path = str(self.run.last_checkpoint)
+            print(f"dvo: resuming {self.run.name} from {self.run.last_checkpoint}", file=sys.stderr)
+
+    def _instantiate_trainer(self, config: dict[str, Any], callbacks: list[Callback]) -> Trainer:
+        cfg = self.config[self.subcommand]
+        config["default_root_dir"] = str(self.run.root)
+        if config.get("logger") in (None, True):
+            config["logger"] = self._loggers(cfg)
+        plugins = config.get("plugins") or []
+        config["plugins"] = [*plugins, AtomicCheckpointIO()] if isinstance(plugins, list) else plugins
+        callbacks = [*callbacks, *self._checkpoints(cfg.save_every_n_steps)]
+        return super()._instantiate_trainer(config, callbacks)
+
+    def _loggers(self, cfg: Namespace) -> list[Logger]:
+        loggers: list[Logger] = [CSVLogger(save_dir=str(self.run.root), name="csv", version="")]
+        if cfg.wandb and os.environ.get("WANDB_MODE", "offline") != "disabled":
+            os.environ.setdefault("WANDB_MODE", "offline")
+            loggers.append(
+                WandbLogger(
+                    name=self.run.name,
+                    id=self.run.wandb_id(),
+                    save_dir=str(self.run.root),
+                    project="dvo",
+                    group=cfg.group,
+                    resume="allow",
+                    offline=os.environ["WANDB_MODE"] == "offline",
+                )
+            )
+        return loggers
+
+    def _checkpoints(self, every_n_steps: int) -> list[ModelCheckpoint]:
+        last = ModelCheckpoint(
+            dirpath=self.run.checkpoints,
+            filename="last",
+            every_n_train_steps=every_n_steps,
+            save_top_k=1,
+            save_on_train_epoch_end=True,
+            enable_version_counter=False,
+        )
+        # `last.ckpt` is the checkpoint above; Lightning's `--ckpt_path last` finds it by this name.
+        last.CHECKPOINT_NAME_LAST = "last"
+        best = ModelCheckpoint(
+            dirpath=self.run.checkpoints,
+            filename="best",
+            monitor=MONITOR,
+            mode="min",
+            save_top_k=1,
+            enable_version_counter=False,
+        )
+        return [last, best]
+
+
+def _plain(cfg: Namespace) -> dict[str, Any]:
+    """The configuration as nested plain dicts (for hashing into the run name)."""
+    return {k: v for k, v in cfg.clone().as_dict().items()}
+
+
+def lightning_main(argv: list[str]) -> int:
+    """Entry point of the Lightning subcommands; `argv` starts with the subcommand."""
+    DvoCLI(
+        model_class=None,
+        datamodule_class=None,
+        subclass_mode_model=True,
+        subclass_mode_data=True,
+        save_config_callback=RunConfigCallback,
+        save_config_kwargs={"overwrite": True},
+        auto_configure_optimizers=False,
+        args=argv,
+    )
+    return 0
+

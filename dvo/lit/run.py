@@ -1,0 +1,63 @@
+"""Run directories: deterministic names, so that a relaunched command finds its own run.
+
+`runs/<name>/` holds `config.yaml`, `checkpoints/` (`last.ckpt`, `best.ckpt`), `csv/` (CSV logs),
+`wandb/` (offline wandb files), `wandb_id` and `results.json`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import secrets
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+# Options that do not change what is trained, so they do not change the run's name.
+_NAME_INDEPENDENT = ("name", "runs_dir", "group", "ckpt_path", "config", "print_config", "wandb")
+
+
+@dataclass(frozen=True)
+class RunDir:
+    """The folder of one run."""
+
+    root: Path
+
+    @property
+    def name(self) -> str:
+        return self.root.name
+
+    @property
+    def checkpoints(self) -> Path:
+        return self.root / "checkpoints"
+
+    @property
+    def last_checkpoint(self) -> Path:
+        return self.checkpoints / "last.ckpt"
+
+    @property
+    def results(self) -> Path:
+        return self.root / "results.json"
+
+    def wandb_id(self) -> str:
+        """The run's wandb id, created once and kept in `wandb_id` so a resumed run continues it."""
+        path = self.root / "wandb_id"
+        if path.is_file():
+            return path.read_text().strip()
+        self.root.mkdir(parents=True, exist_ok=True)
+        run_id = secrets.token_hex(4)
+        path.write_text(run_id + "\n")
+        return run_id
+
+
+def config_digest(config: dict[str, Any]) -> str:
+    """Eight hex digits of a hash of the configuration, ignoring options listed in `_NAME_INDEPENDENT`."""
+    kept = {k: v for k, v in config.items() if k not in _NAME_INDEPENDENT}
+    blob = json.dumps(kept, sort_keys=True, default=str)
+    return hashlib.sha1(blob.encode()).hexdigest()[:8]
+
+
+def run_name(config: dict[str, Any], config_files: list[str]) -> str:
+    """`<stem of the last config file>-<digest>`, or `run-<digest>` without config files."""
+    stem = Path(config_files[-1]).stem if config_files else "run"
+    return f"{stem}-{config_digest(config)}"

@@ -1,0 +1,142 @@
+"""The LightningModule that trains and evaluates the visual odometry network.
+
+Training and the window-level validation loss share `model_step`. Validation and test batches are
+whole sequences (`dvo.data` yields them one at a time): the network runs over each with sliding
+windows (`StreamingVO`, as at deployment), and the trajectory metrics of the foundation (KITTI drift
+for KITTI-like sequences, TUM RPE for TUM-like ones, ATE for both) accumulate over the epoch.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import lightning as L
+import torch
+from torch import nn
+
+from dvo.data.augment import Augmentation
+from dvo.lit.evaluation import SequenceMetrics
+from dvo.lit.optim import OptimConfig
+from dvo.model.encoder import load_flownet_weights
+from dvo.model.losses import vo_loss
+from dvo.model.network import AdaptiveMemoryVO
+from dvo.model.streaming import StreamingVO
+
+# The paper's rotation weight k of L_local and L_global per dataset (Section 4.1).
+PAPER_ROTATION_WEIGHT = {"kitti": 100.0, "tum": 1.0}
+
+
+class NonFiniteLossError(RuntimeError):
+    """The training loss became NaN or infinite; training stops before the bad update is saved."""
+
+
+class VOModule(L.LightningModule):
+    """Visual odometry training: losses L_local + L_global, Adam, step schedule, trajectory metrics.
+
+    Args:
+        network: the network (injected; `dvo.model.network.AdaptiveMemoryVO`).
+        augmentation: device-side augmentation of training batches (also converts uint8 to float).
+        rotation_weight: k per dataset name (`batch["dataset"]`); paper: KITTI 100, TUM 1.
+        lr: initial learning rate (paper 1e-4).
+        betas: Adam betas (paper 0.9, 0.99).
+        weight_decay: Adam weight decay (paper 4e-4).
+        decay_every: steps between learning-rate decays (paper 60,000).
+        decay: factor of each decay (paper 0.5).
+        eval_seq_len: window length of the sliding-window evaluation over whole sequences.
+        encoder_weights: FlowNetS weights for the encoder (FlowNetPytorch `.pth.tar` or our own
+            FlyingChairs pretraining checkpoint), loaded once when training starts from scratch.
+    """
+
+    def __init__(
+        self,
+        network: AdaptiveMemoryVO,
+        augmentation: Augmentation | None = None,
+        rotation_weight: dict[str, float] | None = None,
+        lr: float = 1e-4,
+        betas: tuple[float, float] = (0.9, 0.99),
+        weight_decay: float = 4e-4,
+        decay_every: int = 60_000,
+        decay: float = 0.5,
+        eval_seq_len: int = 11,
+        encoder_weights: str | None = None,
+    ) -> None:
+        super().__init__()
+        self.save_hyperparameters(ignore=["network", "augmentation"])
+        self.network = network
+        self.augmentation = augmentation if augmentation is not None else Augmentation()
+        self.rotation_weight = dict(PAPER_ROTATION_WEIGHT if rotation_weight is None else rotation_weight)
+        self.optim = OptimConfig(lr, betas, weight_decay, decay_every, decay)
+        self.metrics = nn.ModuleDict({split: SequenceMetrics() for split in ("val", "test")})
+        if encoder_weights is not None:
+            load_flownet_weights(self.network.encoder, encoder_weights)
+
+    # ----------------------------------------------------------------------------------- data
+    def on_after_batch_transfer(self, batch: dict[str, Any], dataloader_idx: int) -> dict[str, Any]:
+        training = self.trainer is not None and self.trainer.training
+        return self.augmentation(batch, train=training)
+
+    def _k(self, datasets: list[str]) -> torch.Tensor:
+        """(B,) rotation weight of each sample from its dataset name."""
+        missing = sorted(set(datasets) - set(self.rotation_weight))
+        if missing:
+            raise KeyError(f"no rotation weight for dataset(s) {missing}; set model.rotation_weight")
+        return torch.tensor([self.rotation_weight[d] for d in datasets], device=self.device)
+
+    # ---------------------------------------------------------------------------------- steps
+    def model_step(self, batch: dict[str, Any]) -> dict[str, torch.Tensor]:
+        """Losses of a batch of windows: images (B,T,3,H,W) float, poses (B,T,4,4), rel_poses (B,T-1,4,4)."""
+        motion = batch["rel_poses"] if self.network.memory_motion == "gt" else None
+        out = self.network(batch["images"], motion=motion)
+        return vo_loss(out, batch["rel_poses"], batch["poses"], self._k(batch["dataset"]))
+
+    def training_step(self, batch: dict[str, Any], batch_idx: int) -> torch.Tensor:
+        losses = self.model_step(batch)
+        loss = losses["total"]
+        bad = not bool(torch.isfinite(loss))
+        if self.trainer.strategy.reduce_boolean_decision(bad, all=False):
+            raise NonFiniteLossError(
+                f"training loss is {loss.item()} at step {self.global_step} (epoch {self.current_epoch}, "
+                f"batch {batch_idx}); stopping. The last good checkpoint is kept in checkpoints/last.ckpt."
+            )
+        B = batch["images"].shape[0]
+        self.log_dict({f"train/{k}": v for k, v in losses.items()}, batch_size=B, prog_bar=False)
+        self.log("train/loss", loss, batch_size=B, prog_bar=True)
+        return loss
+
+    def _sequence_step(self, batch: dict[str, Any], split: str) -> None:
+        """One whole sequence: images (1,N,3,H,W), poses (1,N,4,4), timestamps (1,N)."""
+        est = self.predict_sequence(batch["images"][0])
+        self.metrics[split].update(
+            est, batch["poses"][0], batch["timestamps"][0], sequence=batch["sequence"][0], dataset=batch["dataset"][0]
+        )
+
+    def validation_step(self, batch: dict[str, Any], batch_idx: int) -> None:
+        self._sequence_step(batch, "val")
+
+    def test_step(self, batch: dict[str, Any], batch_idx: int) -> None:
+        self._sequence_step(batch, "test")
+
+    def predict_step(self, batch: dict[str, Any], batch_idx: int) -> dict[str, Any]:
+        return {**{k: batch[k] for k in ("sequence", "dataset", "timestamps")}, "poses": self.predict_sequence(
+            batch["images"][0]
+        )[None]}
+
+    @torch.no_grad()
+    def predict_sequence(self, frames: torch.Tensor, seq_len: int | None = None) -> torch.Tensor:
+        """Trajectory of a whole sequence with sliding windows: frames (N,3,H,W) float -> poses (N,4,4)."""
+        stream = StreamingVO(self.network, window=seq_len or self.hparams.eval_seq_len)
+        return stream.run(frames)
+
+    def _log_metrics(self, split: str) -> None:
+        values = self.metrics[split].compute()
+        self.log_dict({f"{split}/{k}": v for k, v in values.items()}, sync_dist=False)
+        self.metrics[split].reset()
+
+    def on_validation_epoch_end(self) -> None:
+        self._log_metrics("val")
+
+    def on_test_epoch_end(self) -> None:
+        self._log_metrics("test")
+
+    def configure_optimizers(self) -> dict[str, Any]:
+        return self.optim.build(self.parameters())

@@ -1,0 +1,91 @@
+"""Launching `dvo fit` / `dvo test` runs as subprocesses, for sweeps and hyperparameter search.
+
+Each run is a separate process (a crash or a kill in one cell leaves the others alone) with a
+deterministic name, so that launching it again resumes it from `runs/<name>/checkpoints/last.ckpt`.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from dvo.errors import ConfigError
+from dvo.lit.run import RunDir
+
+
+@dataclass
+class RunSpec:
+    """One training run.
+
+    Attributes:
+        name: run name (`<runs_dir>/<name>/`).
+        configs: config files, in order.
+        overrides: dotted options and values (`{"data.init_args.seq_len": 7}`).
+        args: further raw command-line arguments (`["--trainer.max_steps", "100"]`).
+        runs_dir: folder of the run directories.
+        group: wandb group.
+        test: also run `dvo test` on the final checkpoint.
+    """
+
+    name: str
+    configs: list[str]
+    overrides: dict[str, Any] = field(default_factory=dict)
+    args: list[str] = field(default_factory=list)
+    runs_dir: str = "runs"
+    group: str | None = None
+    test: bool = True
+
+    @property
+    def run(self) -> RunDir:
+        return RunDir(Path(self.runs_dir) / self.name)
+
+    def command(self, subcommand: str) -> list[str]:
+        cmd = [sys.executable, "-m", "dvo.cli", subcommand]
+        for c in self.configs:
+            cmd += ["--config", c]
+        cmd += ["--name", self.name, "--runs_dir", self.runs_dir]
+        if self.group:
+            cmd += ["--group", self.group]
+        for key, value in self.overrides.items():
+            cmd += [f"--{key}", json.dumps(value) if not isinstance(value, str) else value]
+        cmd += self.args
+        if subcommand == "test":
+            cmd += ["--ckpt_path", str(self.run.last_checkpoint)]
+        return cmd
+
+
+def read_results(run: RunDir) -> dict[str, Any]:
+    """The run's `results.json` (written by `ResultsCallback`), or {} if it has none yet."""
+    if not run.results.is_file():
+        return {}
+    return json.loads(run.results.read_text())
+
+
+def is_finished(spec: RunSpec) -> bool:
+    results = read_results(spec.run)
+    return results.get("fit", {}).get("status") == "finished" and (not spec.test or "test" in results)
+
+
+def execute(spec: RunSpec) -> dict[str, Any]:
+    """Run (or resume) `fit`, then `test`; output goes to `<run>/launch.log`. Returns the results.
+
+    Raises:
+        ConfigError: a subprocess failed; the message names the log file.
+    """
+    spec.run.root.mkdir(parents=True, exist_ok=True)
+    log = spec.run.root / "launch.log"
+    steps = ["fit", "test"] if spec.test else ["fit"]
+    with log.open("a") as out:
+        for sub in steps:
+            if sub == "fit" and read_results(spec.run).get("fit", {}).get("status") == "finished":
+                continue
+            out.write(f"$ {' '.join(spec.command(sub))}\n")
+            out.flush()
+            code = subprocess.call(spec.command(sub), stdout=out, stderr=subprocess.STDOUT)
+            if code != 0:
+                raise ConfigError(f"run {spec.name}: `dvo {sub}` exited with status {code}; see {log}")
+    return read_results(spec.run)

@@ -1,0 +1,162 @@
+"""`dvo sweep conf/sweeps/NAME.yaml`: a grid of runs, resumable, with a summary table.
+
+A sweep file:
+
+```yaml
+name: seq_len                       # the wandb group and the prefix of every run name
+configs: [conf/demo.yaml]           # config files of every cell
+args: [--trainer.max_steps, "300"]  # fixed extra options
+grid:                               # cartesian product of the values
+  data.init_args.seq_len: [5, 7, 9, 11]
+labels:                             # short names of grid keys in run names and tables
+  data.init_args.seq_len: T
+test: true                          # run `dvo test` after each fit
+```
+
+Cells are separate processes named `<name>-<label><value>...`; launching the sweep again skips
+finished cells and resumes interrupted ones from their `last.ckpt`. The summary is written to
+`<runs_dir>/<name>/summary.md` and `summary.csv`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import itertools
+import math
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from dvo.errors import ConfigError, DvoError
+from dvo.runner import RunSpec, execute, is_finished, read_results
+
+SUMMARY_METRICS = ("t_rel", "r_rel", "rpe_trans", "rpe_rot", "ate")
+
+
+@dataclass
+class Sweep:
+    """A parsed sweep file (see the module docstring)."""
+
+    name: str
+    configs: list[str]
+    grid: dict[str, list[Any]]
+    args: list[str] = field(default_factory=list)
+    labels: dict[str, str] = field(default_factory=dict)
+    test: bool = True
+
+    @classmethod
+    def load(cls, path: str | Path) -> Sweep:
+        path = Path(path)
+        if not path.is_file():
+            raise ConfigError(f"{path}: sweep file not found")
+        raw = yaml.safe_load(path.read_text()) or {}
+        known = {"name", "configs", "grid", "args", "labels", "test"}
+        if unknown := sorted(set(raw) - known):
+            raise ConfigError(f"{path}: unknown keys {unknown}; a sweep file has {sorted(known)}")
+        for key in ("configs", "grid"):
+            if not raw.get(key):
+                raise ConfigError(f"{path}: `{key}` is missing or empty")
+        if bad := [k for k, v in raw["grid"].items() if not isinstance(v, list) or not v]:
+            raise ConfigError(f"{path}: grid values must be non-empty lists, not for {bad}")
+        return cls(
+            name=raw.get("name", path.stem),
+            configs=[str(c) for c in raw["configs"]],
+            grid=raw["grid"],
+            args=[str(a) for a in raw.get("args", [])],
+            labels=raw.get("labels", {}),
+            test=bool(raw.get("test", True)),
+        )
+
+    def label(self, key: str) -> str:
+        return self.labels.get(key, key.rsplit(".", 1)[-1])
+
+    def cells(self, runs_dir: str, extra_args: list[str]) -> list[tuple[dict[str, Any], RunSpec]]:
+        """Every grid point with its run."""
+        keys = list(self.grid)
+        out = []
+        for values in itertools.product(*(self.grid[k] for k in keys)):
+            point = dict(zip(keys, values, strict=True))
+            suffix = "-".join(f"{self.label(k)}{v}" for k, v in point.items())
+            spec = RunSpec(
+                name=f"{self.name}-{suffix}",
+                configs=self.configs,
+                overrides=point,
+                args=[*self.args, *extra_args],
+                runs_dir=runs_dir,
+                group=self.name,
+                test=self.test,
+            )
+            out.append((point, spec))
+        return out
+
+
+def summary_rows(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]]) -> list[dict[str, Any]]:
+    """One row per cell: its grid values and its test (else last validation) metrics."""
+    rows = []
+    for point, spec in cells:
+        results = read_results(spec.run)
+        split, values = ("test", results["test"]) if "test" in results else ("val", results.get("fit", {}).get("val", {}))
+        row: dict[str, Any] = {sweep.label(k): v for k, v in point.items()}
+        row["run"] = spec.name
+        row["status"] = "finished" if is_finished(spec) else "incomplete"
+        for metric in SUMMARY_METRICS:
+            row[metric] = values.get(f"{split}/{metric}", math.nan)
+        rows.append(row)
+    return rows
+
+
+def write_summary(rows: list[dict[str, Any]], folder: Path) -> tuple[Path, Path]:
+    """`summary.md` and `summary.csv` in `folder`; returns both paths."""
+    folder.mkdir(parents=True, exist_ok=True)
+    columns = list(rows[0])
+    md, cs = folder / "summary.md", folder / "summary.csv"
+
+    def fmt(v: Any) -> str:
+        return f"{v:.3f}" if isinstance(v, float) else str(v)
+
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(fmt(r[c]) for c in columns) + " |" for r in rows]
+    md.write_text("\n".join(lines) + "\n")
+    with cs.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=columns)
+        writer.writeheader()
+        writer.writerows(rows)
+    return md, cs
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="dvo sweep", description=__doc__.split("\n\n")[0])
+    parser.add_argument("sweep", help="sweep file, e.g. conf/sweeps/seq_len.yaml")
+    parser.add_argument("--runs-dir", default="runs", help="folder of the run directories")
+    parser.add_argument("--jobs", type=int, default=1, help="cells run in parallel")
+    parser.add_argument("--dry-run", action="store_true", help="print the cells' commands and exit")
+    args, extra = parser.parse_known_args(argv)
+    sweep = Sweep.load(args.sweep)
+    cells = sweep.cells(args.runs_dir, extra)
+    if args.dry_run:
+        for _, spec in cells:
+            print(" ".join(spec.command("fit")))
+        return 0
+    todo = [spec for _, spec in cells if not is_finished(spec)]
+    print(f"dvo sweep {sweep.name}: {len(cells)} cells, {len(cells) - len(todo)} finished, {len(todo)} to run")
+    failures: list[str] = []
+
+    def run(spec: RunSpec) -> None:
+        try:
+            execute(spec)
+            print(f"  done: {spec.name}")
+        except DvoError as err:
+            failures.append(str(err))
+
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        list(pool.map(run, todo))
+    md, cs = write_summary(summary_rows(sweep, cells), Path(args.runs_dir) / sweep.name)
+    print(md.read_text())
+    print(f"summary: {md} and {cs}")
+    if failures:
+        raise ConfigError("; ".join(failures))
+    return 0
