@@ -1,0 +1,459 @@
+"""Synthetic visual odometry data: textured box scenes, exact ray casting, car-like and hand-held motion.
+
+A scene is a set of oriented boxes (yaw about the vertical axis): the ground and a room are boxes too,
+seen from outside (street) or from inside (room). `render` casts one ray per pixel centre through the
+pinhole camera `K` at pose `T_w_c` (camera y down, z forward, as KITTI) and shades the nearest hit with
+procedural value noise and a checker pattern whose octaves fade out below the pixel footprint, so the
+frames carry trackable features without aliasing. Pixel `(u, v)` has its centre at integer coordinates:
+its ray is `K^-1 [u, v, 1]`. Everything is deterministic given the seed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from dvo.data.images import write_rgb
+from dvo.geometry import euler_to_rotmat, make_pose
+from dvo.trajectory import Trajectory, write_kitti, write_tum
+
+CAMERA_HEIGHT = 1.65  # m above the ground, as KITTI's left camera
+KITTI_RATE = 10.0  # Hz
+TUM_RATE = 30.0  # Hz
+MAX_CAR_SPEED = 25.0  # m/s
+CAR_ACCELERATION = 3.0  # m/s^2, the most the speed changes per second
+TURN_SPEED = 10.0  # m/s, the most a car drives through a turn
+KITTI_FOCAL_RATIO = 0.577  # fx / W of KITTI's cameras (707 px at 1226 px)
+TUM_FOCAL_RATIO = 0.82  # fx / W of TUM's Kinect (525 px at 640 px)
+RENDER_RANGE = 120.0  # m; boxes beyond it are not intersected
+SURFACE_EPS = 1e-4  # m; hits closer than this are ignored
+LIGHT_DIRECTION = (0.0, 1.0, 0.5)  # direction the light travels (y down); x = 0 keeps mirror symmetry
+AMBIENT = 0.55  # share of the shading that does not depend on the light
+SKY_TOP = (0.55, 0.7, 0.95)
+SKY_HORIZON = (0.9, 0.92, 0.95)
+NOISE_OCTAVES = ((2.0, 0.45), (0.5, 0.35), (0.125, 0.2))  # (cell size in m, amplitude) outdoors
+CHECKER_CELL = 1.0  # m, outdoors
+CHECKER_AMPLITUDE = 0.25
+INDOOR_SCALE = 0.2  # texture cells are this much smaller in rooms, seen from 1-4 m
+_HASH_MASK = 0x7FFFFFFF
+
+
+@dataclass
+class Scene:
+    """Oriented boxes, as tensors.
+
+    Args:
+        centers: (K, 3) box centres in world coordinates (m).
+        half_sizes: (K, 3) half extents along the box axes.
+        yaws: (K,) rotation of each box about the world y axis (rad).
+        colors: (K, 3) base RGB colour in [0, 1].
+        inside: (K,) bool, True for a box seen from inside (a room).
+        texture_scale: multiplier of the texture cell sizes.
+        seed: seeds the texture hashes.
+    """
+
+    centers: torch.Tensor
+    half_sizes: torch.Tensor
+    yaws: torch.Tensor
+    colors: torch.Tensor
+    inside: torch.Tensor
+    texture_scale: float = 1.0
+    seed: int = 0
+
+    def rotations(self) -> torch.Tensor:
+        """(K, 3, 3) box-to-world rotations."""
+        angles = torch.stack([torch.zeros_like(self.yaws), self.yaws, torch.zeros_like(self.yaws)], -1)
+        return euler_to_rotmat(angles, "xyz")
+
+
+@dataclass
+class Render:
+    """One rendered frame: `image` (H, W, 3) float in [0, 1], `depth` (H, W) z in the camera frame (inf
+    for sky), `box` (H, W) int64 index of the box hit (-1 for sky)."""
+
+    image: torch.Tensor
+    depth: torch.Tensor
+    box: torch.Tensor
+
+
+def default_intrinsics(size: tuple[int, int], focal_ratio: float) -> np.ndarray:
+    """(3, 3) pinhole camera with fx = fy = focal_ratio * W and the principal point at the image centre."""
+    H, W = size
+    f = focal_ratio * W
+    return np.array([[f, 0.0, (W - 1) / 2], [0.0, f, (H - 1) / 2], [0.0, 0.0, 1.0]])
+
+
+def _hash(ix: torch.Tensor, iy: torch.Tensor, salt: torch.Tensor) -> torch.Tensor:
+    """Integer lattice hash -> float in [0, 1); all inputs int64 of one shape."""
+    x = (ix * 374761393 + iy * 668265263 + salt * 2246822519) & _HASH_MASK
+    x = ((x ^ (x >> 13)) * 1274126177) & _HASH_MASK
+    x = x ^ (x >> 16)
+    return (x & 0xFFFFFF).to(torch.float32) / float(1 << 24)
+
+
+def _value_noise(uv: torch.Tensor, cell: float, salt: torch.Tensor) -> torch.Tensor:
+    """Smooth value noise in [0, 1). uv: (P, 2) metres; salt: (P,) int64. Returns (P,)."""
+    g = uv / cell
+    i = torch.floor(g)
+    f = g - i
+    f = f * f * (3 - 2 * f)
+    ix, iy = i[:, 0].long(), i[:, 1].long()
+    n00, n10 = _hash(ix, iy, salt), _hash(ix + 1, iy, salt)
+    n01, n11 = _hash(ix, iy + 1, salt), _hash(ix + 1, iy + 1, salt)
+    fx, fy = f[:, 0], f[:, 1]
+    return (n00 * (1 - fx) + n10 * fx) * (1 - fy) + (n01 * (1 - fx) + n11 * fx) * fy
+
+
+def _texture(uv: torch.Tensor, footprint: torch.Tensor, salt: torch.Tensor, scale: float) -> torch.Tensor:
+    """Texture intensity in [0, 1] around 0.5; octaves finer than twice the footprint fade out.
+
+    uv: (P, 2) surface coordinates (m); footprint: (P,) size of a pixel on the surface (m); salt: (P,).
+    """
+    value = torch.full_like(footprint, 0.5)
+    for cell, amplitude in NOISE_OCTAVES:
+        weight = (cell * scale / (2 * footprint) - 1).clamp(0, 1)
+        value = value + weight * amplitude * (_value_noise(uv, cell * scale, salt) - 0.5)
+    checker_cell = CHECKER_CELL * scale
+    weight = (checker_cell / (2 * footprint) - 1).clamp(0, 1)
+    parity = (torch.floor(uv[:, 0] / checker_cell) + torch.floor(uv[:, 1] / checker_cell)) % 2
+    return (value + weight * CHECKER_AMPLITUDE * (parity - 0.5)).clamp(0, 1)
+
+
+def _sky(directions: torch.Tensor) -> torch.Tensor:
+    """(P, 3) world ray directions -> (P, 3) colours depending on elevation only."""
+    up = (-directions[:, 1]).clamp(0, 1)[:, None]
+    top = torch.tensor(SKY_TOP, dtype=directions.dtype)
+    horizon = torch.tensor(SKY_HORIZON, dtype=directions.dtype)
+    return horizon + (top - horizon) * up
+
+
+def pixel_rays(K: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
+    """(H*W, 3) camera-frame directions `K^-1 [u, v, 1]` of the pixel centres, row-major."""
+    H, W = size
+    v, u = torch.meshgrid(torch.arange(H, dtype=K.dtype), torch.arange(W, dtype=K.dtype), indexing="ij")
+    pixels = torch.stack([u.reshape(-1), v.reshape(-1), torch.ones(H * W, dtype=K.dtype)], -1)
+    return pixels @ torch.linalg.inv(K).T
+
+
+def _visible(scene: Scene, origin: torch.Tensor, forward: torch.Tensor) -> torch.Tensor:
+    """Indices of the boxes that may be hit: within range and not wholly behind the camera."""
+    offset = scene.centers - origin
+    radius = scene.half_sizes.norm(dim=-1)
+    near = offset.norm(dim=-1) - radius < RENDER_RANGE
+    ahead = offset @ forward > -radius
+    return torch.nonzero((near & ahead) | scene.inside).squeeze(-1)
+
+
+def render(scene: Scene, T_w_c: torch.Tensor, K: torch.Tensor, size: tuple[int, int],
+           textured: bool = True) -> Render:
+    """Ray-cast one frame.
+
+    Args:
+        scene: the boxes.
+        T_w_c: (4, 4) camera-to-world pose.
+        K: (3, 3) intrinsics for `size`.
+        size: (H, W).
+        textured: False renders every surface in its flat, shaded base colour.
+
+    Returns:
+        a `Render` of the frame.
+    """
+    H, W = size
+    T = T_w_c.to(torch.float32)
+    R_w_c, origin = T[:3, :3], T[:3, 3]
+    rays_c = pixel_rays(K.to(torch.float32), size)
+    z_per_length = 1 / rays_c.norm(dim=-1)
+    dirs = (rays_c * z_per_length[:, None]) @ R_w_c.T  # (P, 3) unit
+    boxes = _visible(scene, origin, R_w_c[:, 2])
+    R_b = scene.rotations()[boxes]  # (k, 3, 3)
+    o_l = torch.einsum("kji,kj->ki", R_b, origin - scene.centers[boxes])  # (k, 3)
+    d_l = torch.einsum("kji,pj->kpi", R_b, dirs)  # (k, P, 3)
+    d_l = torch.where(d_l.abs() < 1e-12, torch.full_like(d_l, 1e-12), d_l)
+    half = scene.half_sizes[boxes][:, None, :]
+    t1 = (-half - o_l[:, None, :]) / d_l
+    t2 = (half - o_l[:, None, :]) / d_l
+    t_near, axis_near = torch.minimum(t1, t2).max(dim=-1)
+    t_far, axis_far = torch.maximum(t1, t2).min(dim=-1)
+    inside = scene.inside[boxes][:, None]
+    t_hit = torch.where(inside, t_far, t_near)
+    valid = (t_near <= t_far) & (t_hit > SURFACE_EPS) & (~inside | (t_near <= SURFACE_EPS))
+    t_hit = torch.where(valid, t_hit, torch.full_like(t_hit, math.inf))
+    t_best, slot = t_hit.min(dim=0)  # (P,)
+    hit = torch.isfinite(t_best)
+    pixel = torch.arange(H * W)
+    axis = torch.where(inside[slot, 0], axis_far[slot, pixel], axis_near[slot, pixel])
+
+    t_safe = torch.where(hit, t_best, torch.zeros_like(t_best))
+    local = o_l[slot] + t_safe[:, None] * d_l[slot, pixel]
+    normal_sign = torch.sign(local.gather(1, axis[:, None]))[:, 0]
+    normal_sign = torch.where(inside[slot, 0], -normal_sign, normal_sign)
+    normal_l = torch.nn.functional.one_hot(axis, 3).to(torch.float32) * normal_sign[:, None]
+    normal_w = torch.einsum("pij,pj->pi", R_b[slot], normal_l)
+    light = torch.tensor(LIGHT_DIRECTION)
+    shade = AMBIENT + (1 - AMBIENT) * (-(normal_w @ (light / light.norm()))).clamp(0, 1)
+
+    box_index = boxes[slot]
+    if textured:
+        keep = torch.tensor([[1, 2], [0, 2], [0, 1]])[axis]  # the two in-face axes of each hit
+        uv = local.gather(1, keep)
+        cosine = (dirs * normal_w).sum(-1).abs().clamp_min(0.1)
+        footprint = t_safe.clamp_min(SURFACE_EPS) / K[0, 0].to(torch.float32) / cosine
+        face = 2 * axis + (normal_sign > 0).long()
+        salt = scene.seed * 7919 + box_index * 6 + face
+        pattern = _texture(uv, footprint, salt, scene.texture_scale)
+    else:
+        pattern = torch.full_like(t_safe, 0.5)
+    surface = scene.colors[box_index] * (0.3 + 1.4 * pattern[:, None]) * shade[:, None]
+    image = torch.where(hit[:, None], surface, _sky(dirs)).clamp(0, 1)
+    depth = torch.where(hit, t_best * z_per_length, torch.full_like(t_best, math.inf))
+    return Render(image.reshape(H, W, 3), depth.reshape(H, W), torch.where(hit, box_index, -1).reshape(H, W))
+
+
+def to_uint8(image: torch.Tensor) -> np.ndarray:
+    """(H, W, 3) float in [0, 1] -> uint8 array."""
+    return (image * 255 + 0.5).clamp(0, 255).to(torch.uint8).numpy()
+
+
+# ---------------------------------------------------------------------------------------------- motion
+
+
+def _smooth(rng: np.random.Generator, n: int, span: int, scale: float) -> np.ndarray:
+    """(n,) zero-mean random signal smoothed over about `span` samples, std about `scale`."""
+    noise = rng.standard_normal(n + 4 * span)
+    kernel = np.exp(-0.5 * (np.arange(-2 * span, 2 * span + 1) / span) ** 2)
+    signal = np.convolve(noise, kernel / np.sqrt((kernel**2).sum()), mode="valid")[:n]
+    return scale * signal
+
+
+def _poses(positions: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """(N, 3) positions and (N, 3) x-y-z Euler angles -> (N, 4, 4) float64 camera-to-world poses."""
+    R = euler_to_rotmat(torch.from_numpy(angles), "xyz")
+    return make_pose(R, torch.from_numpy(positions)).numpy()
+
+
+def car_motion(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Car-like trajectory at 10 Hz: speeds up to 25 m/s, straight stretches and turns of 30-90 degrees,
+    small pitch and roll. Returns poses (n, 4, 4) float64 (first pose = identity) and timestamps (n,)."""
+    dt = 1 / KITTI_RATE
+    speed = np.empty(n)
+    yaw_rate = np.zeros(n)
+    limit = np.full(n, MAX_CAR_SPEED)
+    start = 0
+    while start < n:
+        length = int(rng.integers(30, 90))
+        if rng.random() < 0.5:  # a turn over part of the segment
+            duration = int(rng.integers(20, 50))
+            angle = math.radians(rng.uniform(30, 90)) * rng.choice([-1, 1])
+            lo = start + int(rng.integers(0, max(1, length - duration)))
+            profile = np.sin(np.linspace(0, math.pi, duration)) ** 2
+            yaw_rate[lo : lo + duration] = (angle * profile / (profile.sum() * dt))[: max(0, n - lo)]
+            limit[max(0, lo - 20) : lo + duration] = TURN_SPEED
+        target = rng.uniform(3, MAX_CAR_SPEED)
+        for i in range(start, min(n, start + length)):
+            previous = speed[i - 1] if i else target
+            goal = min(target, limit[i])
+            speed[i] = previous + np.clip(goal - previous, -CAR_ACCELERATION * dt, CAR_ACCELERATION * dt)
+        start += length
+    yaw = np.concatenate([[0.0], np.cumsum(yaw_rate[:-1] * dt)])
+    steps = speed[:-1, None] * dt * np.stack([np.sin(yaw[:-1]), np.zeros(n - 1), np.cos(yaw[:-1])], -1)
+    positions = np.concatenate([np.zeros((1, 3)), np.cumsum(steps, axis=0)])
+    wobble = math.radians(0.5)
+    angles = np.stack([_smooth(rng, n, 10, wobble), yaw, _smooth(rng, n, 10, wobble)], -1)
+    angles[0] = 0
+    angles[:, 0] -= angles[0, 0]
+    poses = _poses(positions, angles)
+    return poses, np.arange(n) * dt
+
+
+def handheld_motion(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Hand-held trajectory at about 30 Hz: smooth 6-DoF motion inside a room with occasional abrupt
+    jumps (a few cm and degrees within two frames). Returns poses (n, 4, 4) float64 and timestamps (n,)."""
+    span = int(TUM_RATE)
+    jumps = rng.random(n) < 1 / 100
+    jump_t = np.cumsum(jumps[:, None] * rng.uniform(-0.1, 0.1, (n, 3)), axis=0)
+    jump_r = np.cumsum(jumps[:, None] * np.radians(rng.uniform(-8, 8, (n, 3))), axis=0)
+    positions = np.stack([_smooth(rng, n, span, 0.5), _smooth(rng, n, span, 0.15), _smooth(rng, n, span, 0.5)], -1)
+    angles = np.stack([_smooth(rng, n, span, math.radians(10)), _smooth(rng, n, 2 * span, math.radians(40)),
+                       _smooth(rng, n, span, math.radians(8))], -1)
+    positions, angles = positions + jump_t, angles + jump_r
+    jitter = rng.uniform(-0.002, 0.002, n)
+    timestamps = np.arange(n) / TUM_RATE + jitter - jitter[0]
+    return _poses(positions - positions[0], angles), timestamps
+
+
+# ---------------------------------------------------------------------------------------------- scenes
+
+
+def _scene(boxes: list[tuple], texture_scale: float, seed: int) -> Scene:
+    """Scene from rows (center, half_size, yaw, color, inside)."""
+    centers, halves, yaws, colors, inside = zip(*boxes, strict=True)
+    return Scene(torch.tensor(np.array(centers), dtype=torch.float32),
+                 torch.tensor(np.array(halves), dtype=torch.float32),
+                 torch.tensor(yaws, dtype=torch.float32), torch.tensor(np.array(colors), dtype=torch.float32),
+                 torch.tensor(inside), texture_scale, seed)
+
+
+def _clear_of(path: np.ndarray, center: np.ndarray, radius: float, clearance: float) -> bool:
+    """True when no point of `path` (M, 3) comes within `radius + clearance` of `center` in x-z."""
+    gap = np.linalg.norm((path - center)[:, [0, 2]], axis=-1)
+    return bool(gap.min() > radius + clearance)
+
+
+def street_scene(poses: np.ndarray, rng: np.random.Generator, seed: int) -> Scene:
+    """Ground, buildings lining both sides of the path and parked boxes, kept clear of the path."""
+    path = poses[:, :3, 3]
+    lo, hi = path.min(0) - RENDER_RANGE, path.max(0) + RENDER_RANGE
+    middle = (lo + hi) / 2
+    ground = ((middle[0], CAMERA_HEIGHT + 0.5, middle[2]), ((hi - lo)[0] / 2, 0.5, (hi - lo)[2] / 2), 0.0,
+              (0.45, 0.45, 0.42), False)
+    boxes = [ground]
+    arc = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=-1))])
+    for s in np.arange(0, arc[-1] + 1e-9, 9.0):
+        i = int(np.searchsorted(arc, s))
+        heading = math.atan2(poses[i, 0, 2], poses[i, 2, 2])
+        side_axis = np.array([math.cos(heading), 0.0, -math.sin(heading)])
+        for side in (-1, 1):
+            if rng.random() < 0.15:
+                continue
+            half = np.array([rng.uniform(2, 6), rng.uniform(2, 8), rng.uniform(3, 5)])
+            small = rng.random() < 0.3
+            if small:  # a parked vehicle or a kiosk near the kerb
+                half = np.array([rng.uniform(0.8, 1.2), rng.uniform(0.6, 1.0), rng.uniform(1.5, 2.5)])
+            offset = (4.5 if small else rng.uniform(7, 12)) + half[0]
+            center = path[i] + side * offset * side_axis
+            center[1] = CAMERA_HEIGHT - half[1]
+            if _clear_of(path, center, float(np.hypot(half[0], half[2])), 2.0):
+                boxes.append((center, half, heading, rng.uniform(0.25, 0.95, 3), False))
+    return _scene(boxes, 1.0, seed)
+
+
+def room_scene(poses: np.ndarray, rng: np.random.Generator, seed: int, n_boxes: int = 14) -> Scene:
+    """A room around the path with furniture-like boxes kept clear of it."""
+    path = poses[:, :3, 3]
+    lo, hi = path.min(0) - np.array([2.5, 1.2, 2.5]), path.max(0) + np.array([2.5, 1.2, 2.5])
+    room = ((lo + hi) / 2, (hi - lo) / 2, 0.0, (0.8, 0.75, 0.65), True)
+    boxes = [room]
+    for _ in range(4 * n_boxes):
+        if len(boxes) > n_boxes:
+            break
+        half = rng.uniform(0.15, 0.6, 3)
+        center = rng.uniform(lo + half, hi - half)
+        if rng.random() < 0.6:  # standing on the floor
+            center[1] = hi[1] - half[1]
+        if _clear_of(path, center, float(np.linalg.norm(half)), 0.4):
+            boxes.append((center, half, rng.uniform(-math.pi, math.pi), rng.uniform(0.2, 0.95, 3), False))
+    return _scene(boxes, INDOOR_SCALE, seed)
+
+
+MOTIONS = {"car": (car_motion, street_scene, KITTI_FOCAL_RATIO),
+           "handheld": (handheld_motion, room_scene, TUM_FOCAL_RATIO)}
+
+
+@dataclass
+class SyntheticSequence:
+    """A generated sequence: `scene`, `poses` (N, 4, 4) float64, `timestamps` (N,), `intrinsics` (3, 3),
+    `size` (H, W) and `textured` (N,) bool (False inside the texture-less stretch)."""
+
+    scene: Scene
+    poses: np.ndarray
+    timestamps: np.ndarray
+    intrinsics: np.ndarray
+    size: tuple[int, int]
+    textured: np.ndarray
+
+    def frames(self):
+        """Yield the (H, W, 3) uint8 frames in order."""
+        K = torch.from_numpy(self.intrinsics)
+        for T, textured in zip(self.poses, self.textured, strict=True):
+            yield to_uint8(render(self.scene, torch.from_numpy(T), K, self.size, bool(textured)).image)
+
+
+def make_sequence(frames: int, size: tuple[int, int], motion: str, seed: int,
+                  textureless_fraction: float = 0.0) -> SyntheticSequence:
+    """Generate one sequence (motion, scene, intrinsics, texture-less stretch) from `seed`.
+
+    Args:
+        frames: number of frames N.
+        size: (H, W).
+        motion: "car" (street, 10 Hz) or "handheld" (room, about 30 Hz).
+        seed: all randomness derives from it.
+        textureless_fraction: share of the frames, one contiguous stretch, rendered in flat colours.
+    """
+    move, build, focal_ratio = MOTIONS[motion]
+    rng = np.random.default_rng(seed)
+    poses, timestamps = move(frames, rng)
+    scene = build(poses, rng, seed)
+    textured = np.ones(frames, dtype=bool)
+    stretch = round(textureless_fraction * frames)
+    if stretch:
+        first = int(rng.integers(0, frames - stretch + 1))
+        textured[first : first + stretch] = False
+    return SyntheticSequence(scene, poses, timestamps, default_intrinsics(size, focal_ratio), size, textured)
+
+
+# ---------------------------------------------------------------------------------------------- writers
+
+STEREO_BASELINE = 0.54  # m, KITTI's, for the P1 / P3 rows of calib.txt
+TUM_EPOCH = 1_600_000_000.0  # s, first timestamp of synthetic TUM sequences (TUM stamps are Unix times)
+TUM_SEQUENCE_GAP = 10_000.0  # s between the epochs of consecutive synthetic TUM sequences
+STAMP_DECIMALS = 6  # as TUM's file names
+SEED_STRIDE = 1000  # sequence i of seed s uses seed s * SEED_STRIDE + i
+LAYOUTS = ("kitti", "tum")
+
+
+def _calib_rows(K: np.ndarray) -> str:
+    """KITTI `calib.txt` text: P0..P3 (P1, P3 shifted by the stereo baseline) and Tr, labelled."""
+    left = np.hstack([K, np.zeros((3, 1))])
+    right = left.copy()
+    right[0, 3] = -K[0, 0] * STEREO_BASELINE
+    rows = {"P0": left, "P1": right, "P2": left, "P3": right, "Tr": np.eye(4)[:3]}
+    return "".join(f"{label}: {' '.join(f'{v:.12e}' for v in m.reshape(-1))}\n" for label, m in rows.items())
+
+
+def write_kitti_sequence(root: Path, name: str, sequence: SyntheticSequence) -> Path:
+    """Write `root/sequences/<name>/{image_2/NNNNNN.png, times.txt, calib.txt}` and `root/poses/<name>.txt`."""
+    folder = root / "sequences" / name
+    for index, frame in enumerate(sequence.frames()):
+        write_rgb(folder / "image_2" / f"{index:06d}.png", frame)
+    (folder / "times.txt").write_text("".join(f"{t:.6e}\n" for t in sequence.timestamps))
+    (folder / "calib.txt").write_text(_calib_rows(sequence.intrinsics))
+    (root / "poses").mkdir(parents=True, exist_ok=True)
+    write_kitti(root / "poses" / f"{name}.txt", Trajectory(torch.from_numpy(sequence.poses)))
+    return folder
+
+
+def write_tum_sequence(root: Path, name: str, sequence: SyntheticSequence, epoch: float) -> Path:
+    """Write `root/rgbd_dataset_synth_<name>/{rgb.txt, rgb/<stamp>.png, groundtruth.txt, calibration.txt}`."""
+    folder = root / f"rgbd_dataset_synth_{name}"
+    stamps = np.round(epoch + sequence.timestamps, STAMP_DECIMALS)
+    lines = ["# color images", f"# file: 'rgbd_dataset_synth_{name}' (dvo synth)", "# timestamp filename"]
+    for stamp, frame in zip(stamps, sequence.frames(), strict=True):
+        file = f"rgb/{stamp:.{STAMP_DECIMALS}f}.png"
+        write_rgb(folder / file, frame)
+        lines.append(f"{stamp:.{STAMP_DECIMALS}f} {file}")
+    (folder / "rgb.txt").write_text("\n".join(lines) + "\n")
+    write_tum(folder / "groundtruth.txt", Trajectory(torch.from_numpy(sequence.poses), torch.from_numpy(stamps)))
+    K = sequence.intrinsics
+    (folder / "calibration.txt").write_text(f"{K[0, 0]:.9g} {K[1, 1]:.9g} {K[0, 2]:.9g} {K[1, 2]:.9g}\n")
+    return folder
+
+
+def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tuple[int, int], seed: int,
+             motion: str, textureless_fraction: float = 0.0) -> list[Path]:
+    """Render `sequences` sequences of `frames` frames into `out` in the KITTI or TUM layout.
+
+    Sequence i is named `NN` = `i:02d` and uses seed `seed * SEED_STRIDE + i`. Returns the folders written.
+    """
+    out = Path(out)
+    folders = []
+    for i in range(sequences):
+        sequence = make_sequence(frames, size, motion, seed * SEED_STRIDE + i, textureless_fraction)
+        if layout == "kitti":
+            folders.append(write_kitti_sequence(out, f"{i:02d}", sequence))
+        else:
+            folders.append(write_tum_sequence(out, f"{i:02d}", sequence, TUM_EPOCH + i * TUM_SEQUENCE_GAP))
+    return folders
