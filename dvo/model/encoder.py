@@ -6,6 +6,7 @@ load as they are (`load_flownet_weights`).
 
 from __future__ import annotations
 
+import pickle
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -125,7 +126,7 @@ def load_flownet_weights(encoder: FlowNetEncoder, source: str | Path | Mapping[s
     if isinstance(source, str | Path):
         try:
             source = torch.load(source, map_location="cpu", weights_only=True)
-        except (OSError, RuntimeError) as err:
+        except (OSError, RuntimeError, EOFError, pickle.UnpicklingError) as err:
             raise ConfigError(f"{name}: cannot read checkpoint: {err}") from err
     state = source.get("state_dict", source)
     state = _encoder_keys(state)

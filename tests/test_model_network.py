@@ -1,0 +1,117 @@
+"""AdaptiveMemoryVO: shapes, gradients, ablations against the full path with forced attention."""
+
+import pytest
+import torch
+
+from dvo.errors import ConfigError
+from dvo.geometry import integrate, pose_from_vec
+from dvo.model import AdaptiveMemoryVO, Mode
+from dvo.model import refining as refining_module
+
+TINY = 1 / 16
+
+
+def motion_straight(B: int, steps: int, metres: float) -> torch.Tensor:
+    v = torch.zeros(B, steps, 6)
+    v[..., 2] = metres
+    return pose_from_vec(v)
+
+
+@pytest.mark.parametrize("mode", [m.value for m in Mode])
+@pytest.mark.parametrize(("T", "H", "W"), [(2, 64, 64), (5, 64, 128), (7, 96, 64)])
+def test_shapes(mode: str, T: int, H: int, W: int) -> None:
+    torch.manual_seed(0)
+    model = AdaptiveMemoryVO(mode=mode, width=TINY, memory_size=4)
+    out = model(torch.rand(2, T, 3, H, W), motion_straight(2, T - 1, 0.7))
+    assert out.rel_vec.shape == out.abs_vec.shape == (2, T - 1, 6)
+    assert out.rel_poses.shape == (2, T - 1, 4, 4)
+    assert out.abs_poses.shape == (2, T, 4, 4)
+    torch.testing.assert_close(out.abs_poses[:, 0], torch.eye(4).expand(2, 4, 4))
+    if mode == "tracking":
+        assert out.alpha is None and out.beta is None and out.stored is None
+        torch.testing.assert_close(out.abs_poses, integrate(out.rel_poses))
+    else:
+        C = model.encoder.out_channels
+        assert out.alpha.shape == (2, T - 1, 4) and out.beta.shape == (2, T - 1, 4, C)
+        assert out.stored.shape == (2, T - 1) and out.stored.all()  # 0.7 m per frame > theta_trans
+        torch.testing.assert_close(out.alpha.sum(-1), torch.ones(2, T - 1))
+        empty = out.slot_frame < 0
+        assert empty.sum() == 2 * max(0, 4 - (T - 1))
+        assert (out.alpha * empty[:, None]).abs().sum() == 0
+
+
+def test_gradients_reach_every_parameter_in_full_mode() -> None:
+    torch.manual_seed(0)
+    model = AdaptiveMemoryVO(mode="full", width=TINY, batch_norm=True)
+    out = model(torch.rand(2, 5, 3, 64, 64), motion_straight(2, 4, 0.7))
+    (out.rel_vec.sum() + out.abs_vec.sum()).backward()
+    silent = [n for n, p in model.named_parameters() if p.grad is None or not p.grad.abs().sum() > 0]
+    assert not silent
+
+
+def _pair(mode: str) -> tuple[AdaptiveMemoryVO, AdaptiveMemoryVO]:
+    torch.manual_seed(0)
+    full = AdaptiveMemoryVO(mode="full", width=TINY)
+    ablated = AdaptiveMemoryVO(mode=mode, width=TINY)
+    ablated.load_state_dict(full.state_dict())
+    return full.eval(), ablated.eval()
+
+
+def test_no_temporal_is_full_path_with_uniform_alpha(monkeypatch: pytest.MonkeyPatch) -> None:
+    full, ablated = _pair("no_temporal")
+    images, motion = torch.rand(1, 7, 3, 64, 64), motion_straight(1, 6, 0.3)
+    reference = full(images, motion)
+    monkeypatch.setattr(
+        refining_module, "temporal_attention", lambda G, slots, valid: refining_module.uniform_attention(valid)
+    )
+    forced, out = full(images, motion), ablated(images, motion)
+    torch.testing.assert_close(out.abs_vec, forced.abs_vec)
+    torch.testing.assert_close(out.alpha, forced.alpha)
+    assert not torch.allclose(out.abs_vec, reference.abs_vec)  # the attention does matter
+    filled = out.stored.sum(-1, keepdim=True).float()
+    torch.testing.assert_close(out.alpha.sum(-1), torch.ones(1, 6))
+    torch.testing.assert_close(out.alpha.max(-1).values, (1 / filled).expand(1, 6))
+
+
+def test_no_spatial_is_full_path_with_unit_beta(monkeypatch: pytest.MonkeyPatch) -> None:
+    full, ablated = _pair("no_spatial")
+    images, motion = torch.rand(1, 7, 3, 64, 64), motion_straight(1, 6, 0.3)
+    reference = full(images, motion)
+    monkeypatch.setattr(refining_module, "spatial_attention", lambda G, slots, norm: slots.new_ones(slots.shape[:3]))
+    forced, out = full(images, motion), ablated(images, motion)
+    torch.testing.assert_close(out.abs_vec, forced.abs_vec)
+    assert (out.beta == 1).all()
+    assert not torch.allclose(out.abs_vec, reference.abs_vec)
+
+
+@pytest.mark.parametrize("beta_norm", ["softmax", "sigmoid", "cosine"])
+@pytest.mark.parametrize("first_guidance", ["tracking", "zeros"])
+def test_refining_options(beta_norm: str, first_guidance: str) -> None:
+    model = AdaptiveMemoryVO(width=TINY, beta_norm=beta_norm, first_guidance=first_guidance)
+    out = model(torch.rand(1, 4, 3, 64, 64), motion_straight(1, 3, 0.7))
+    assert torch.isfinite(out.abs_vec).all()
+    if beta_norm == "softmax":
+        torch.testing.assert_close(out.beta.mean(-1), torch.ones(out.beta.shape[:3]))  # weights average 1
+    if first_guidance == "zeros":  # step 1: zero similarities, uniform alpha over the filled slots
+        torch.testing.assert_close(out.alpha[:, 0, :3], torch.full((1, 3), 1 / 3))
+
+
+def test_memory_motion_pred_ignores_given_motion() -> None:
+    torch.manual_seed(0)
+    model = AdaptiveMemoryVO(width=TINY, memory_motion="pred").eval()
+    images = torch.rand(1, 5, 3, 64, 64)
+    torch.testing.assert_close(model(images, motion_straight(1, 4, 5.0)).abs_vec, model(images).abs_vec)
+    assert model(images).stored.tolist() == [[True, False, False, False]]  # predictions near identity
+
+
+@pytest.mark.parametrize(
+    "kwargs", [{"mode": "bogus"}, {"memory_rule": "xor"}, {"memory_motion": "x"}, {"width": 0}, {"beta_norm": "x"}]
+)
+def test_bad_options(kwargs: dict) -> None:
+    with pytest.raises(ConfigError):
+        AdaptiveMemoryVO(**kwargs)
+
+
+def test_rejects_single_frame() -> None:
+    with pytest.raises(ValueError, match="T >= 2"):
+        AdaptiveMemoryVO(width=TINY)(torch.rand(1, 1, 3, 64, 64))
