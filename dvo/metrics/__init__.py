@@ -1,0 +1,32 @@
+"""Trajectory and flow metrics that equal the official tools (../shared/specs/METRICS.md).
+
+Pure tensor functions and torchmetrics `Metric`s around them, DDP-safe (list states reduced by
+concatenation, sum states for flow):
+
+* `kitti`: KITTI odometry drift `t_rel` (%) and `r_rel` (deg/100 m), per length and per speed;
+* `tum`: TUM absolute trajectory error (ATE) and relative pose error (RPE) over a fixed delta;
+* `flow`: optical-flow end-point error (EPE).
+"""
+
+from dvo.geometry import AlignMode
+from dvo.metrics.flow import FlowEPE, end_point_error
+from dvo.metrics.kitti import KittiDrift, Segments, drift, drift_tables, segment_errors, summarise
+from dvo.metrics.tum import AbsoluteTrajectoryError, RelativePoseError, RpeErrors, ate_errors, rmse, rpe_errors
+
+__all__ = [
+    "AbsoluteTrajectoryError",
+    "AlignMode",
+    "FlowEPE",
+    "KittiDrift",
+    "RelativePoseError",
+    "RpeErrors",
+    "Segments",
+    "ate_errors",
+    "drift",
+    "drift_tables",
+    "end_point_error",
+    "rmse",
+    "rpe_errors",
+    "segment_errors",
+    "summarise",
+]
