@@ -1,0 +1,110 @@
+"""Augmentation on the device, after batch transfer (`LightningModule.on_after_batch_transfer`).
+
+Always: uint8 images -> float32 in [0, 1]. In training, each switchable and drawn per window:
+
+* temporal reversal (probability `reverse_p`): frames in reverse order; the poses re-expressed relative
+  to the new first frame, `P'_t = inv(P_{T-1}) @ P_{T-1-t}`; relative poses inverted and reversed,
+  `rel'_t = inv(rel_{T-2-t})`; `timestamps` and `frame_index` reversed with the frames (they keep naming
+  the source frames);
+* horizontal flip (probability `flip_p`): the image mirrored `u -> W-1-u` (pixel centres at integer
+  coordinates) is the image of the scene mirrored by `S = diag(-1, 1, 1)` seen by a camera mirrored the
+  same way, so every pose `T -> S4 T S4` with `S4 = diag(-1, 1, 1, 1)` (a proper rigid motion again) and
+  the intrinsics `K -> F K S` with `F = [[-1, 0, W-1], [0, 1, 0], [0, 0, 1]]` (cx -> W-1-cx, skew negated);
+* photometric jitter (`jitter`): brightness, contrast, saturation and hue factors drawn per window and
+  applied identically to all its frames (kornia.enhance).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import kornia.enhance as KE
+import torch
+from torch import nn
+
+from dvo.geometry import inverse
+
+UINT8_MAX = 255.0
+
+
+def _where(mask: torch.Tensor, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """Per-window select: mask (B,) bool; a, b (B, ...)."""
+    return torch.where(mask.view(-1, *([1] * (a.dim() - 1))), a, b)
+
+
+def reverse_window(batch: dict[str, Any], mask: torch.Tensor) -> dict[str, Any]:
+    """Reverse the windows where `mask` (B,) is True: images (B,T,...), poses (B,T,4,4), rel_poses (B,T-1,4,4)."""
+    out = dict(batch)
+    for key in ("images", "timestamps", "frame_index"):
+        out[key] = _where(mask, batch[key].flip(1), batch[key])
+    poses = batch["poses"]
+    reversed_poses = inverse(poses[:, -1:]) @ poses.flip(1)
+    out["poses"] = _where(mask, reversed_poses, poses)
+    out["rel_poses"] = _where(mask, inverse(batch["rel_poses"].flip(1)), batch["rel_poses"])
+    return out
+
+
+def flip_window(batch: dict[str, Any], mask: torch.Tensor) -> dict[str, Any]:
+    """Mirror the windows where `mask` (B,) is True: images (B,T,3,H,W), poses, rel_poses, intrinsics (B,3,3)."""
+    out = dict(batch)
+    images = batch["images"]
+    W = images.shape[-1]
+    out["images"] = _where(mask, images.flip(-1), images)
+    S4 = torch.diag(torch.tensor([-1.0, 1.0, 1.0, 1.0], dtype=batch["poses"].dtype, device=images.device))
+    for key in ("poses", "rel_poses"):
+        out[key] = _where(mask, S4 @ batch[key] @ S4, batch[key])
+    K = batch["intrinsics"]
+    F = torch.tensor([[-1.0, 0.0, W - 1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], dtype=K.dtype, device=K.device)
+    out["intrinsics"] = _where(mask, F @ K @ S4[:3, :3].to(K.dtype), K)
+    return out
+
+
+class Augmentation(nn.Module):
+    """Device-side batch augmentation; see the module docstring for the exact transforms.
+
+    Args:
+        flip_p: probability of a horizontal flip per window (0 disables).
+        reverse_p: probability of temporal reversal per window (0 disables).
+        jitter: photometric jitter on or off.
+        brightness: additive brightness offset drawn from [-brightness, brightness].
+        contrast: contrast factor drawn from [1 - contrast, 1 + contrast].
+        saturation: saturation factor drawn from [1 - saturation, 1 + saturation].
+        hue: hue shift drawn from [-hue, hue] (radians).
+    """
+
+    def __init__(self, flip_p: float = 0.5, reverse_p: float = 0.0, jitter: bool = True, brightness: float = 0.1,
+                 contrast: float = 0.2, saturation: float = 0.2, hue: float = 0.05) -> None:
+        super().__init__()
+        self.flip_p, self.reverse_p, self.jitter = flip_p, reverse_p, jitter
+        self.brightness, self.contrast, self.saturation, self.hue = brightness, contrast, saturation, hue
+
+    def _jitter(self, images: torch.Tensor) -> torch.Tensor:
+        """(B, T, 3, H, W) float -> same, one set of factors per window."""
+        B, T = images.shape[:2]
+
+        def draw(spread: float, centre: float) -> torch.Tensor:
+            return (centre + spread * (2 * torch.rand(B, device=images.device) - 1)).repeat_interleave(T)
+
+        x = images.flatten(0, 1)
+        x = KE.adjust_brightness(x, draw(self.brightness, 0.0))
+        x = KE.adjust_contrast(x, draw(self.contrast, 1.0))
+        x = KE.adjust_saturation(x, draw(self.saturation, 1.0))
+        x = KE.adjust_hue(x, draw(self.hue, 0.0))
+        return x.view_as(images)
+
+    def forward(self, batch: dict[str, Any], train: bool = True) -> dict[str, Any]:
+        """Augment a collated batch of windows (docs/architecture.md); `train=False` only converts images."""
+        out = dict(batch)
+        if out["images"].dtype == torch.uint8:
+            out["images"] = out["images"].float() / UINT8_MAX
+        if not train:
+            return out
+        B = out["images"].shape[0]
+        device = out["images"].device
+        if self.reverse_p > 0:
+            out = reverse_window(out, torch.rand(B, device=device) < self.reverse_p)
+        if self.flip_p > 0:
+            out = flip_window(out, torch.rand(B, device=device) < self.flip_p)
+        if self.jitter:
+            out["images"] = self._jitter(out["images"])
+        return out

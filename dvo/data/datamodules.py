@@ -1,0 +1,367 @@
+"""LightningDataModules: KITTI, TUM, synthetic, FlyingChairs, and a weighted mix of VO datasets.
+
+Every constructor argument is a plain value (str, int, float, list, dict), so `dvo fit --config` YAML
+(LightningCLI / jsonargparse) configures them. Batches follow docs/architecture.md:
+
+* `train_dataloader()`: windows of `seq_len` frames (`dvo.data.windows.WindowDataset`), shuffled;
+* `val_dataloader()`, `test_dataloader()`, `predict_dataloader()`: one **whole sequence** per batch
+  (batch size 1): `images` uint8 (1, N, 3, H, W), `poses` float32 (1, N, 4, 4) relative to the first
+  frame, `rel_poses` (1, N-1, 4, 4), `intrinsics` (1, 3, 3), `timestamps` float64 (1, N), `frame_index`
+  (1, N), `sequence`, `dataset` (lists of one); `poses` and `rel_poses` are absent for sequences
+  without ground truth (KITTI 11-21);
+* `sequences(split)`: the `dvo.data.sequence.SequenceReader` of each sequence of a split, for
+  evaluation loops that read long sequences in chunks: `len(reader)`, `reader.frames(range(a, b))` ->
+  uint8 (n, 3, H, W), `reader.poses` (N, 4, 4) float64 camera-to-world or None, `reader.timestamps`
+  (N,) float64, `reader.intrinsics` (3, 3) at the frame size, `reader.name`, `reader.dataset`.
+
+Frames are resized to `image_size` and served from the memory-mapped frame cache in `cache_dir`
+(built by `prepare_data()` or `dvo data prepare`, rebuilt when frames or size change); `cache_dir: null`
+decodes the PNGs every time.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+import lightning as L
+import torch
+from torch.utils.data import ConcatDataset, DataLoader, Dataset, WeightedRandomSampler
+
+from dvo.data import kitti, tum
+from dvo.data.cache import FrameCache
+from dvo.data.chairs import ChairsDataset
+from dvo.data.kitti import KITTI_TEST, KITTI_TRAIN
+from dvo.data.sequence import Sequence, SequenceReader
+from dvo.data.synthetic import generate
+from dvo.data.tum import TUM_TEST, TUM_TRAIN
+from dvo.data.windows import WindowDataset
+from dvo.errors import ConfigError, DataError
+from dvo.geometry import inverse, relative_poses
+
+SPLITS = ("train", "val", "test")
+DEFAULT_CACHE_DIR = "data/cache"
+TUM_IMAGE_SIZE = [384, 512]  # H, W: 640x480 frames scaled to multiples of 64 for FlowNetS
+KITTI_IMAGE_SIZE = [384, 1280]  # the paper's
+SYNTH_IMAGE_SIZE = [64, 192]
+_COMPLETE = ".complete"
+
+
+class SequenceDataset(Dataset):
+    """One whole sequence per item (the val/test/predict batches described in the module docstring)."""
+
+    def __init__(self, readers: list[SequenceReader]) -> None:
+        self.readers = readers
+
+    def __len__(self) -> int:
+        return len(self.readers)
+
+    def __getitem__(self, index: int) -> dict[str, Any]:
+        reader = self.readers[index]
+        item = {
+            "images": reader.frames(range(len(reader))),
+            "intrinsics": reader.intrinsics.clone(),
+            "timestamps": reader.timestamps.clone(),
+            "frame_index": torch.arange(len(reader)),
+            "sequence": reader.name,
+            "dataset": reader.dataset,
+        }
+        if reader.poses is not None:
+            item["poses"] = (inverse(reader.poses[0]) @ reader.poses).float()
+            item["rel_poses"] = relative_poses(reader.poses).float()
+        return item
+
+
+class VODataModule(L.LightningDataModule):
+    """Shared machinery of the VO DataModules; subclasses say how to read one sequence.
+
+    Args:
+        train_sequences, val_sequences, test_sequences: sequence names of each split.
+        image_size: [H, W] of the frames served; empty list keeps each sequence's native size.
+        seq_len: T, frames per training window.
+        stride: frames between the starts of consecutive training windows.
+        skips: frame steps inside a window (speed augmentation); each enumerates its windows.
+        batch_size: training windows per batch.
+        num_workers: DataLoader worker processes.
+        cache_dir: folder of the frame cache; None decodes every frame every time.
+    """
+
+    def __init__(self, train_sequences: list[str], val_sequences: list[str], test_sequences: list[str],
+                 image_size: list[int], seq_len: int = 11, stride: int = 1, skips: list[int] | None = None,
+                 batch_size: int = 4, num_workers: int = 0, cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
+        super().__init__()
+        if image_size and (len(image_size) != 2 or min(image_size) < 1):
+            raise ConfigError(f"image_size must be [H, W] with positive sizes, got {image_size}")
+        self.splits = {"train": list(train_sequences), "val": list(val_sequences), "test": list(test_sequences)}
+        self.image_size = tuple(image_size) if image_size else None
+        self.seq_len, self.stride, self.skips = seq_len, stride, list(skips or [1])
+        self.batch_size, self.num_workers = batch_size, num_workers
+        self.cache = FrameCache(cache_dir) if cache_dir is not None else None
+        self._readers: dict[str, list[SequenceReader]] = {}
+
+    def read_sequence(self, name: str) -> Sequence:
+        """The sequence `name` on disk (frames listed, not decoded)."""
+        raise NotImplementedError
+
+    def _reader(self, sequence: Sequence) -> SequenceReader:
+        size = self.image_size or tuple(sequence.native_size)
+        return self.cache.reader(sequence, size) if self.cache is not None else SequenceReader(sequence, size)
+
+    def sequences(self, split: str) -> list[SequenceReader]:
+        """The readers of every sequence of `split` ("train", "val" or "test"); see the module docstring."""
+        if split not in SPLITS:
+            raise ConfigError(f"unknown split {split!r}, expected one of {SPLITS}")
+        if split not in self._readers:
+            if not self.splits[split]:
+                raise DataError(f"{type(self).__name__}: the {split} split lists no sequences")
+            self._readers[split] = [self._reader(self.read_sequence(name)) for name in self.splits[split]]
+        return self._readers[split]
+
+    def prepare_data(self) -> None:
+        """Check every listed sequence and build its frame cache."""
+        for split in SPLITS:
+            if self.splits[split]:
+                self.sequences(split)
+
+    def train_dataset(self) -> WindowDataset:
+        return WindowDataset(self.sequences("train"), self.seq_len, self.stride, self.skips)
+
+    def train_dataloader(self) -> DataLoader:
+        return DataLoader(self.train_dataset(), batch_size=self.batch_size, shuffle=True,
+                          num_workers=self.num_workers, persistent_workers=self.num_workers > 0)
+
+    def _sequence_loader(self, split: str) -> DataLoader:
+        return DataLoader(SequenceDataset(self.sequences(split)), batch_size=1, num_workers=self.num_workers)
+
+    def val_dataloader(self) -> DataLoader:
+        return self._sequence_loader("val")
+
+    def test_dataloader(self) -> DataLoader:
+        return self._sequence_loader("test")
+
+    def predict_dataloader(self) -> DataLoader:
+        return self._sequence_loader("test")
+
+
+class KittiDataModule(VODataModule):
+    """KITTI odometry (`ROOT/sequences/NN/...`, `ROOT/poses/NN.txt`), paper split by default.
+
+    The paper has no validation split: by default validation runs on the test sequences (what the paper
+    reports); pass `val_sequences` for a clean model selection.
+
+    Args:
+        root: the KITTI odometry `dataset` folder.
+        camera: `image_0`..`image_3` (grey cameras give 3 equal channels).
+        image_size: [H, W], paper [384, 1280].
+        (the rest: see `VODataModule`)
+    """
+
+    def __init__(self, root: str = "data/kitti", train_sequences: list[str] | None = None,
+                 val_sequences: list[str] | None = None, test_sequences: list[str] | None = None,
+                 camera: str = "image_2", image_size: list[int] | None = None, seq_len: int = 11, stride: int = 1,
+                 skips: list[int] | None = None, batch_size: int = 4, num_workers: int = 0,
+                 cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
+        super().__init__(KITTI_TRAIN if train_sequences is None else train_sequences,
+                         KITTI_TEST if val_sequences is None else val_sequences,
+                         KITTI_TEST if test_sequences is None else test_sequences,
+                         KITTI_IMAGE_SIZE if image_size is None else image_size, seq_len, stride, skips,
+                         batch_size, num_workers, cache_dir)
+        self.root, self.camera = root, camera
+
+    def read_sequence(self, name: str) -> Sequence:
+        return kitti.read_sequence(self.root, name, self.camera)
+
+
+class TumDataModule(VODataModule):
+    """TUM RGB-D (`ROOT/rgbd_dataset_*`), the paper's 10 test sequences and a documented training list.
+
+    Args:
+        root: folder holding the `rgbd_dataset_*` folders.
+        missing_gt: "drop" (with a warning naming them) or "error" for frames without ground truth.
+        image_size: [H, W], default [384, 512].
+        (the rest: see `VODataModule`; validation defaults to the test list, as for KITTI)
+    """
+
+    def __init__(self, root: str = "data/tum", train_sequences: list[str] | None = None,
+                 val_sequences: list[str] | None = None, test_sequences: list[str] | None = None,
+                 missing_gt: str = "drop", image_size: list[int] | None = None, seq_len: int = 11, stride: int = 1,
+                 skips: list[int] | None = None, batch_size: int = 4, num_workers: int = 0,
+                 cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
+        super().__init__(TUM_TRAIN if train_sequences is None else train_sequences,
+                         TUM_TEST if val_sequences is None else val_sequences,
+                         TUM_TEST if test_sequences is None else test_sequences,
+                         TUM_IMAGE_SIZE if image_size is None else image_size, seq_len, stride, skips,
+                         batch_size, num_workers, cache_dir)
+        self.root, self.missing_gt = root, missing_gt
+
+    def read_sequence(self, name: str) -> Sequence:
+        return tum.read_sequence(Path(self.root) / name, self.missing_gt)
+
+
+class SyntheticDataModule(VODataModule):
+    """The embedded default: synthetic sequences rendered on first use (no download), read with the
+    KITTI or TUM reader of their layout.
+
+    The data lives in `root/<layout>-<motion>-<sequences>x<frames>-<H>x<W>-seed<seed>-tl<fraction>`, so
+    other generation settings never reuse stale frames; it is generated into a temporary folder renamed
+    when complete. The last `val_count` sequences form the val and test splits, the others train.
+
+    Args:
+        root: parent folder of the generated datasets.
+        layout: "kitti" or "tum" (also the `dataset` name the samples carry).
+        motion: "car" or "handheld".
+        sequences: number of sequences generated.
+        frames: frames per sequence.
+        image_size: [H, W] rendered (and served).
+        seed: generation seed.
+        textureless_fraction: share of each sequence rendered without texture.
+        val_count: sequences held out for val/test.
+        (the rest: see `VODataModule`)
+    """
+
+    def __init__(self, root: str = "data/synthetic", layout: str = "kitti", motion: str = "car", sequences: int = 4,
+                 frames: int = 300, image_size: list[int] | None = None, seed: int = 0,
+                 textureless_fraction: float = 0.0, val_count: int = 1, seq_len: int = 11, stride: int = 1,
+                 skips: list[int] | None = None, batch_size: int = 4, num_workers: int = 0,
+                 cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
+        size = list(SYNTH_IMAGE_SIZE if image_size is None else image_size)
+        prefix = "" if layout == "kitti" else "rgbd_dataset_synth_"
+        names = [f"{prefix}{i:02d}" for i in range(sequences)]
+        held = names[len(names) - val_count :] if val_count else []
+        super().__init__(names[: len(names) - val_count], held, held, size, seq_len, stride, skips, batch_size,
+                         num_workers, cache_dir)
+        self.layout, self.motion, self.count, self.frames = layout, motion, sequences, frames
+        self.seed, self.textureless_fraction = seed, textureless_fraction
+        self.folder = Path(root) / (f"{layout}-{motion}-{sequences}x{frames}-{size[0]}x{size[1]}-seed{seed}"
+                                    f"-tl{textureless_fraction:g}")
+
+    def generate(self) -> Path:
+        """Render the dataset unless it is complete already; returns its folder."""
+        if not (self.folder / _COMPLETE).is_file():
+            partial = self.folder.with_name(f"{self.folder.name}.tmp-{os.getpid()}")
+            shutil.rmtree(partial, ignore_errors=True)
+            generate(partial, self.layout, self.count, self.frames, self.image_size, self.seed, self.motion,
+                     self.textureless_fraction)
+            (partial / _COMPLETE).touch()
+            shutil.rmtree(self.folder, ignore_errors=True)
+            os.replace(partial, self.folder)
+        return self.folder
+
+    def read_sequence(self, name: str) -> Sequence:
+        folder = self.generate()
+        if self.layout == "kitti":
+            return kitti.read_sequence(folder, name, "image_2")
+        return tum.read_sequence(folder / name, "error")
+
+
+VO_DATAMODULES: dict[str, type[VODataModule]] = {
+    "kitti": KittiDataModule, "tum": TumDataModule, "synthetic": SyntheticDataModule}
+SHARED_ARGS = ("image_size", "seq_len", "stride", "skips", "batch_size", "num_workers", "cache_dir")
+
+
+class MixedDataModule(L.LightningDataModule):
+    """Several VO datasets in one: training windows drawn by per-dataset weights, whole-sequence
+    validation/test over all of them. Each sample keeps its `dataset` (so the loss picks its k).
+
+    Example (YAML):
+
+        image_size: [192, 640]
+        components:
+          kitti: {kind: kitti, root: data/kitti}
+          tum: {kind: tum, root: data/tum}
+        weights: {kitti: 0.7, tum: 0.3}
+
+    Args:
+        components: name -> {"kind": "kitti" | "tum" | "synthetic", plus that DataModule's own arguments};
+            the shared arguments below are passed to every component (windows must collate together).
+        weights: name -> sampling weight (normalised); a component's windows are drawn with probability
+            proportional to its weight whatever its size. Default: equal weights.
+        epoch_size: training windows per epoch; default the total number of windows.
+        seed: seeds the weighted sampler.
+        image_size: [H, W] of every component's frames.
+        seq_len, stride, skips, batch_size, num_workers, cache_dir: see `VODataModule`.
+    """
+
+    def __init__(self, components: dict[str, dict], image_size: list[int], weights: dict[str, float] | None = None,
+                 epoch_size: int | None = None, seed: int = 0, seq_len: int = 11, stride: int = 1,
+                 skips: list[int] | None = None, batch_size: int = 4,
+                 num_workers: int = 0, cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
+        super().__init__()
+        if not components:
+            raise ConfigError("MixedDataModule needs at least one component")
+        self.weights = {name: 1.0 for name in components} if weights is None else dict(weights)
+        if set(self.weights) != set(components) or min(self.weights.values()) < 0:
+            raise ConfigError(f"weights {self.weights} must give a non-negative weight to each component "
+                              f"{sorted(components)}")
+        shared = {"image_size": image_size, "seq_len": seq_len, "stride": stride,
+                  "skips": skips, "batch_size": batch_size, "num_workers": num_workers, "cache_dir": cache_dir}
+        self.components: dict[str, VODataModule] = {}
+        for name, spec in components.items():
+            spec = dict(spec)
+            kind = spec.pop("kind", None)
+            if kind not in VO_DATAMODULES:
+                raise ConfigError(f"component {name}: kind must be one of {sorted(VO_DATAMODULES)}, got {kind!r}")
+            clash = sorted(set(spec) & set(SHARED_ARGS))
+            if clash:
+                raise ConfigError(f"component {name}: {clash} are shared settings of MixedDataModule")
+            self.components[name] = VO_DATAMODULES[kind](**spec, **shared)
+        self.epoch_size, self.seed = epoch_size, seed
+        self.batch_size, self.num_workers = batch_size, num_workers
+
+    def prepare_data(self) -> None:
+        for component in self.components.values():
+            component.prepare_data()
+
+    def sequences(self, split: str) -> list[SequenceReader]:
+        """Readers of the split over every component that lists sequences for it."""
+        readers = [r for c in self.components.values() if c.splits[split] for r in c.sequences(split)]
+        if not readers:
+            raise DataError(f"MixedDataModule: the {split} split lists no sequences in any component")
+        return readers
+
+    def train_dataloader(self) -> DataLoader:
+        names = [n for n in self.components if self.weights[n] > 0]
+        parts = [self.components[n].train_dataset() for n in names]
+        total = sum(self.weights[n] for n in names)
+        per_window = torch.cat([torch.full((len(p),), self.weights[n] / total / len(p), dtype=torch.float64)
+                                for n, p in zip(names, parts, strict=True)])
+        generator = torch.Generator().manual_seed(self.seed)
+        sampler = WeightedRandomSampler(per_window, self.epoch_size or len(per_window), generator=generator)
+        return DataLoader(ConcatDataset(parts), batch_size=self.batch_size, sampler=sampler,
+                          num_workers=self.num_workers, persistent_workers=self.num_workers > 0)
+
+    def _sequence_loader(self, split: str) -> DataLoader:
+        return DataLoader(SequenceDataset(self.sequences(split)), batch_size=1, num_workers=self.num_workers)
+
+    def val_dataloader(self) -> DataLoader:
+        return self._sequence_loader("val")
+
+    def test_dataloader(self) -> DataLoader:
+        return self._sequence_loader("test")
+
+
+class ChairsDataModule(L.LightningDataModule):
+    """FlyingChairs pairs for encoder pretraining; items: `images` uint8 (2, 3, H, W), `flow` (2, H, W).
+
+    Args:
+        root: the `FlyingChairs_release` folder (holding `data/` and `FlyingChairs_train_val.txt`).
+        batch_size: pairs per batch.
+        num_workers: DataLoader worker processes.
+    """
+
+    def __init__(self, root: str = "data/chairs/FlyingChairs_release", batch_size: int = 8,
+                 num_workers: int = 0) -> None:
+        super().__init__()
+        self.root, self.batch_size, self.num_workers = root, batch_size, num_workers
+
+    def _loader(self, split: str, shuffle: bool) -> DataLoader:
+        return DataLoader(ChairsDataset(self.root, split), batch_size=self.batch_size, shuffle=shuffle,
+                          num_workers=self.num_workers, persistent_workers=self.num_workers > 0)
+
+    def train_dataloader(self) -> DataLoader:
+        return self._loader("train", shuffle=True)
+
+    def val_dataloader(self) -> DataLoader:
+        return self._loader("val", shuffle=False)

@@ -1,0 +1,53 @@
+"""`dvo data prepare`: build the frame cache of a dataset's sequences (also done on first use).
+
+    dvo data prepare --dataset kitti --root data/kitti --size 384x1280 [--sequences 00 02] [--camera image_2]
+    dvo data prepare --dataset tum --root data/tum --size 384x512 [--sequences rgbd_dataset_freiburg1_rpy]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from dvo.data import kitti, tum
+from dvo.data.cache import FrameCache
+from dvo.data.datamodules import DEFAULT_CACHE_DIR
+from dvo.data.images import parse_size
+from dvo.data.sequence import Sequence
+
+
+def _read(args: argparse.Namespace, name: str) -> Sequence:
+    if args.dataset == "kitti":
+        return kitti.read_sequence(args.root, name, args.camera)
+    return tum.read_sequence(Path(args.root) / name, args.missing_gt)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="dvo data", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    prepare = commands.add_parser("prepare", help="build the frame cache")
+    prepare.add_argument("--dataset", choices=("kitti", "tum"), required=True, help="layout of the root")
+    prepare.add_argument("--root", required=True, help="KITTI `dataset` folder or the folder of TUM sequences")
+    prepare.add_argument("--size", type=parse_size, required=True, help="frame size HxW of the cache")
+    prepare.add_argument("--sequences", nargs="*", default=None, help="sequence names (default: all found)")
+    prepare.add_argument("--camera", default="image_2", help="KITTI camera folder")
+    prepare.add_argument("--missing-gt", choices=tum.MISSING_GT_POLICIES, default="drop",
+                         help="TUM frames without ground truth: drop them (reported) or fail")
+    prepare.add_argument("--cache-dir", default=DEFAULT_CACHE_DIR, help="cache folder")
+    return parser
+
+
+def main(argv: list[str]) -> int:
+    args = build_parser().parse_args(argv)
+    listing = kitti.list_sequences if args.dataset == "kitti" else tum.list_sequences
+    names = args.sequences or listing(args.root)
+    cache = FrameCache(args.cache_dir)
+    for name in names:
+        start = time.perf_counter()
+        sequence = _read(args, name)
+        fresh = cache.lookup(sequence, args.size) is not None
+        data = cache.get(sequence, args.size)
+        state = "up to date" if fresh else f"built in {time.perf_counter() - start:.1f} s"
+        print(f"{args.dataset} {name}: {len(sequence)} frames at {args.size[0]}x{args.size[1]} -> {data} ({state})")
+    return 0
