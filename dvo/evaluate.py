@@ -25,8 +25,9 @@ from rich.table import Table
 from dvo import plots
 from dvo.errors import DataError
 from dvo.geometry import AlignMode
+from dvo.metrics.ate import AbsoluteTrajectoryError, ate_errors
 from dvo.metrics.kitti import KittiDrift
-from dvo.metrics.tum import RPE_DELTA, AbsoluteTrajectoryError, RelativePoseError, ate_errors
+from dvo.metrics.tum import RPE_DELTA, RelativePoseError
 from dvo.trajectory import MAX_DT, Trajectory, associate, read_kitti, read_tum
 
 FORMATS = ("kitti", "tum")
@@ -91,8 +92,8 @@ def evaluate_tum_sequences(
         delta: RPE time delta, seconds.
 
     Returns:
-        `{"sequences": {name: {ate, n_poses, rpe_trans, rpe_rot, n_pairs[, scale]}},
-        "average": {ate, rpe_trans, rpe_rot}, "pooled": {ate, n_poses, rpe_trans, rpe_rot, n_pairs}}`.
+        `{"sequences": {name: {ate, n_positions, rpe_trans, rpe_rot, n_pairs[, scale]}},
+        "average": {ate, rpe_trans, rpe_rot}, "pooled": {ate, n_positions, rpe_trans, rpe_rot, n_pairs}}`.
     """
     ate_metric, rpe_metric = AbsoluteTrajectoryError(align), RelativePoseError(delta)
     for name, (gt, est) in sequences.items():
@@ -107,10 +108,10 @@ def evaluate_tum_sequences(
         ate_metric.update(est.positions[index_est], gt.positions[index_gt], name)
     ate = ate_metric.compute()
     for name, (gt, est) in sequences.items():
-        rpe_metric.update(est.poses, est.timestamps, gt.poses, gt.timestamps, name, scale=_scales(ate)[name])
+        rpe_metric.update(est.timestamps, est.poses, gt.timestamps, gt.poses, name, scale=_scales(ate)[name])
     rpe = rpe_metric.compute()
     per_sequence = {name: {**ate["per_sequence"][name], **rpe["per_sequence"][name]} for name in sequences}
-    pooled = {k: ate[k] for k in ("ate", "n_poses")} | {k: rpe[k] for k in ("rpe_trans", "rpe_rot", "n_pairs")}
+    pooled = {k: ate[k] for k in ("ate", "n_positions")} | {k: rpe[k] for k in ("rpe_trans", "rpe_rot", "n_pairs")}
     return {"sequences": per_sequence, "average": {**ate["average"], **rpe["average"]}, "pooled": pooled}
 
 
@@ -121,7 +122,7 @@ def evaluate_tum(
     max_dt: float = MAX_DT,
     delta: float = RPE_DELTA,
 ) -> dict:
-    """TUM ATE and RPE of one sequence: `{ate, n_poses, rpe_trans, rpe_rot, n_pairs[, scale]}`."""
+    """TUM ATE and RPE of one sequence: `{ate, n_positions, rpe_trans, rpe_rot, n_pairs[, scale]}`."""
     return evaluate_tum_sequences({SINGLE: (gt, est)}, align, max_dt, delta)["sequences"][SINGLE]
 
 

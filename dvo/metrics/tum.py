@@ -1,5 +1,5 @@
-"""TUM RGB-D metrics: absolute trajectory error (`evaluate_ate.py`) and relative pose error over a
-fixed time delta (`evaluate_rpe.py --fixed_delta`), as ../shared/specs/METRICS.md defines them.
+"""TUM RGB-D relative pose error over a fixed time delta (`evaluate_rpe.py --fixed_delta`), as
+../shared/specs/METRICS.md defines it. The ATE is in `dvo.metrics.ate`.
 """
 
 from __future__ import annotations
@@ -9,34 +9,12 @@ from dataclasses import dataclass
 
 import torch
 
-from dvo.geometry import Alignment, AlignMode, rotation_angle, umeyama
+from dvo.geometry import rotation_angle
+from dvo.metrics.ate import rmse
 from dvo.metrics.sequences import SequenceMetric, average
 
 RPE_DELTA = 1.0  # s, the seed paper's TUM tables (translational RPE in m/s)
 GT_GAP_FACTOR = 2.0  # a pair is dropped when an end is farther than this x median gt interval from gt
-
-
-def rmse(x: torch.Tensor) -> float:
-    """`sqrt(mean(x^2))` of a (N,) tensor; nan when empty."""
-    return float(torch.sqrt((x * x).mean())) if len(x) else math.nan
-
-
-def ate_errors(
-    est_positions: torch.Tensor, gt_positions: torch.Tensor, align: AlignMode | str = AlignMode.SE3
-) -> tuple[torch.Tensor, Alignment]:
-    """Position errors after aligning the estimate, `e_i = ||s R p_i + t - q_i||` (`evaluate_ate.py`).
-
-    Args:
-        est_positions: (N, 3) estimated positions, associated with
-        gt_positions: (N, 3) ground-truth positions.
-        align: `none`, `se3` (the TUM tool), `sim3` (monocular: 7-DoF Umeyama) or `scale`.
-
-    Returns:
-        (N,) errors in metres, and the `Alignment` (estimate -> ground truth).
-    """
-    est, gt = est_positions.double(), gt_positions.double()
-    alignment = umeyama(est, gt, align)
-    return (alignment.apply_points(est) - gt).norm(dim=-1), alignment
 
 
 def nearest_index(sorted_stamps: torch.Tensor, query: torch.Tensor) -> torch.Tensor:
@@ -71,10 +49,10 @@ class RpeErrors:
 
 
 def rpe_errors(
-    est_poses: torch.Tensor,
     est_stamps: torch.Tensor,
-    gt_poses: torch.Tensor,
+    est_poses: torch.Tensor,
     gt_stamps: torch.Tensor,
+    gt_poses: torch.Tensor,
     delta: float = RPE_DELTA,
     scale: float = 1.0,
 ) -> RpeErrors:
@@ -90,10 +68,10 @@ def rpe_errors(
     pair is kept, so the result is deterministic (and equal to the tool's below 10,000 pairs).
 
     Args:
-        est_poses: (N, 4, 4) estimate `T_w_c`, sorted by
-        est_stamps: (N,) increasing seconds.
-        gt_poses: (M, 4, 4) ground truth, sorted by
-        gt_stamps: (M,) increasing seconds, M >= 2.
+        est_stamps: (N,) increasing seconds of
+        est_poses: (N, 4, 4) estimated `T_w_c`.
+        gt_stamps: (M,) increasing seconds (M >= 2) of
+        gt_poses: (M, 4, 4) ground truth.
         delta: seconds between the two poses of a pair.
         scale: factor on the estimate's translations (monocular estimates).
 
@@ -117,49 +95,10 @@ def rpe_errors(
     return RpeErrors(trans=E[:, :3, 3].norm(dim=-1), rot=rotation_angle(E), pairs=torch.stack([i, j], -1))
 
 
-class AbsoluteTrajectoryError(SequenceMetric):
-    """ATE RMSE (m) after alignment, pooled over sequences and per sequence.
-
-    `update(est_positions, gt_positions, sequence)` takes associated positions (N, 3) of one
-    sequence, aligned on their own. `compute()` returns the pooled `ate` (RMSE over all positions),
-    `n_poses`, `per_sequence` (`ate`, `n_poses`, and `scale` for `sim3` / `scale`), and the
-    `average` of the per-sequence values.
-
-    Args:
-        align: alignment of each sequence before the errors.
-    """
-
-    ROWS = ("error",)
-    UPDATES = ("scale",)
-
-    def __init__(self, align: AlignMode | str = AlignMode.SE3, **kwargs) -> None:
-        super().__init__(**kwargs)
-        self.align = AlignMode(align)
-
-    def update(self, est_positions: torch.Tensor, gt_positions: torch.Tensor, sequence: str = "") -> None:
-        errors, alignment = ate_errors(est_positions, gt_positions, self.align)
-        self._append(sequence, {"error": errors}, scale=float(alignment.s))
-
-    def _summary(self, error: torch.Tensor, scale: torch.Tensor) -> dict:
-        out = {"ate": rmse(error), "n_poses": len(error)}
-        if self.align in (AlignMode.SIM3, AlignMode.SCALE):
-            out["scale"] = float(scale.mean()) if len(scale) else math.nan
-        return out
-
-    def compute(self) -> dict:
-        data = self._gathered()
-        per_sequence = {}
-        for i, name in enumerate(data.names):
-            rows, values = data.of(i)
-            per_sequence[name] = self._summary(rows["error"], values["scale"])
-        pooled = self._summary(data.rows["error"], data.values["scale"])
-        return {**pooled, "per_sequence": per_sequence, "average": average(per_sequence, ("ate",))}
-
-
 class RelativePoseError(SequenceMetric):
     """TUM RPE over a fixed time delta: translational RMSE (m per delta) and rotational RMSE (deg).
 
-    `update(est_poses, est_stamps, gt_poses, gt_stamps, sequence, scale)` takes whole trajectories
+    `update(est_stamps, est_poses, gt_stamps, gt_poses, sequence, scale)` takes whole trajectories
     of one sequence (see `rpe_errors`; no random subsampling of pairs). `compute()` returns the
     pooled `rpe_trans`, `rpe_rot` and `n_pairs` over all pairs, `per_sequence`, and the `average`
     of the per-sequence values.
@@ -176,14 +115,14 @@ class RelativePoseError(SequenceMetric):
 
     def update(
         self,
-        est_poses: torch.Tensor,
         est_stamps: torch.Tensor,
-        gt_poses: torch.Tensor,
+        est_poses: torch.Tensor,
         gt_stamps: torch.Tensor,
+        gt_poses: torch.Tensor,
         sequence: str = "",
         scale: float = 1.0,
     ) -> None:
-        e = rpe_errors(est_poses, est_stamps, gt_poses, gt_stamps, self.delta, scale)
+        e = rpe_errors(est_stamps, est_poses, gt_stamps, gt_poses, self.delta, scale)
         self._append(sequence, {"trans": e.trans, "rot": e.rot})
 
     @staticmethod
