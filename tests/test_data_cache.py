@@ -1,0 +1,65 @@
+"""Frame cache: equals decoding, reused, rebuilt when frames or size change, never half-written."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from dvo.data import kitti
+from dvo.data.cache import FrameCache
+from dvo.data.prepare_cli import main
+from dvo.data.sequence import SequenceReader
+from dvo.errors import DataError
+from tests.data.kitti.data import write_kitti
+
+SIZE = (8, 12)
+
+
+def test_cache_equals_decoding_and_is_reused(tmp_path):
+    write_kitti(tmp_path)
+    sequence = kitti.read_sequence(tmp_path, "00")
+    cache = FrameCache(tmp_path / "cache")
+    assert cache.lookup(sequence, SIZE) is None
+    data = cache.get(sequence, SIZE)
+    assert cache.lookup(sequence, SIZE) == data
+    cold = SequenceReader(sequence, SIZE).frames(range(6))
+    assert np.array_equal(cache.reader(sequence, SIZE).frames(range(6)).numpy(), cold.numpy())
+    assert cache.get(sequence, (4, 6)) != data  # another size, another cache
+
+
+def test_rebuilt_when_a_frame_changes(tmp_path):
+    folder = write_kitti(tmp_path)
+    sequence = kitti.read_sequence(tmp_path, "00")
+    cache = FrameCache(tmp_path / "cache")
+    first = cache.get(sequence, SIZE)
+    frame = folder / "image_2" / "000001.png"
+    frame.write_bytes((folder / "image_2" / "000002.png").read_bytes())
+    os.utime(frame, ns=(0, 123))
+    assert cache.lookup(sequence, SIZE) is None
+    second = cache.get(sequence, SIZE)
+    assert second != first and not first.exists()
+    assert np.array_equal(np.load(second)[1], np.load(second)[2])
+
+
+def test_interrupted_build_leaves_no_valid_cache(tmp_path):
+    folder = write_kitti(tmp_path)
+    sequence = kitti.read_sequence(tmp_path, "00")
+    cache = FrameCache(tmp_path / "cache")
+    cache.get(sequence, SIZE)
+    (folder / "image_2" / "000004.png").write_bytes(b"not a png")
+    with pytest.raises(DataError, match=r"000004.png: image cannot be decoded"):
+        cache.build(sequence, SIZE)
+    assert cache.lookup(sequence, SIZE) is None
+    assert sorted(p.suffix for p in (tmp_path / "cache").iterdir()) == [".npy"]  # no temp file, no manifest
+
+
+def test_prepare_cli(tmp_path, capsys):
+    write_kitti(tmp_path / "kitti")
+    argv = ["prepare", "--dataset", "kitti", "--root", str(tmp_path / "kitti"), "--size", "8x12",
+            "--cache-dir", str(tmp_path / "cache")]
+    assert main(argv) == 0 and main(argv) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "built in" in out[0] and "up to date" in out[1]
+    manifest = json.loads(next((tmp_path / "cache").glob("*.json")).read_text())
+    assert manifest["key"]["size"] == [8, 12] and len(manifest["key"]["files"]) == 6

@@ -1,0 +1,108 @@
+"""Synthetic generator: exact geometry through the written files, determinism, the CLI and both layouts."""
+
+import cv2
+import numpy as np
+import pytest
+import torch
+from matplotlib.path import Path as Polygon
+
+from dvo.data import kitti, tum
+from dvo.data.images import read_rgb
+from dvo.data.synth_cli import main
+from dvo.data.synthetic import (
+    Scene,
+    SyntheticSequence,
+    car_motion,
+    default_intrinsics,
+    make_sequence,
+    render,
+    write_kitti_sequence,
+)
+
+SIZE = (60, 96)
+RED = (1.0, 0.0, 0.0)
+
+
+def box_scene() -> Scene:
+    """Grey ground (y = 1.65, y down) and one red box 20 m ahead, turned 0.4 rad."""
+    return Scene(centers=torch.tensor([[0.0, 2.15, 0.0], [1.5, 0.9, 20.0]]),
+                 half_sizes=torch.tensor([[500.0, 0.5, 500.0], [2.0, 0.75, 2.5]]),
+                 yaws=torch.tensor([0.0, 0.4]), colors=torch.tensor([[0.5, 0.5, 0.5], RED]),
+                 inside=torch.tensor([False, False]))
+
+
+def corners(scene: Scene, k: int) -> np.ndarray:
+    """(8, 3) world corners of box k."""
+    signs = torch.tensor([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=torch.float32)
+    return (scene.centers[k] + (signs * scene.half_sizes[k]) @ scene.rotations()[k].T).double().numpy()
+
+
+def test_box_reprojects_where_poses_and_intrinsics_say(tmp_path):
+    scene = box_scene()
+    poses, times = car_motion(4, np.random.default_rng(3))
+    sequence = SyntheticSequence(scene, poses, times, default_intrinsics(SIZE, 0.6), SIZE, np.zeros(4, bool))
+    write_kitti_sequence(tmp_path, "00", sequence)
+    read = kitti.read_sequence(tmp_path, "00")  # poses and intrinsics as a user reads them from the files
+    v, u = np.mgrid[: SIZE[0], : SIZE[1]]
+    pixels = np.stack([u.ravel(), v.ravel()], -1)
+    for i in range(len(read)):
+        X_c = (np.linalg.inv(read.poses[i]) @ np.c_[corners(scene, 1), np.ones(8)].T)[:3]
+        uv = (read.intrinsics @ X_c)[:2] / X_c[2]
+        hull = Polygon(cv2.convexHull(uv.T.astype(np.float32))[:, 0])
+        expected = hull.contains_points(pixels).reshape(SIZE)
+        image = read_rgb(read.frames[i])
+        seen = (image[..., 0] > 0) & (image[..., 1] == 0) & (image[..., 2] == 0)
+        assert expected.sum() > 50
+        assert (seen != expected).sum() <= 2  # only pixel centres within float error of the silhouette
+
+
+def test_depth_matches_the_hit_point():
+    scene = box_scene()
+    K = torch.from_numpy(default_intrinsics(SIZE, 0.6))
+    out = render(scene, torch.eye(4, dtype=torch.float64), K, SIZE)
+    v, u = 59, 3  # a ground pixel below the horizon: depth from the plane equation y = 1.65
+    assert out.box[v, u] == 0
+    ray = torch.linalg.inv(K) @ torch.tensor([u, v, 1.0], dtype=torch.float64)
+    assert out.depth[v, u].item() == pytest.approx(1.65 / ray[1].item(), rel=1e-5)
+
+
+def test_deterministic_and_textureless_stretch():
+    a = make_sequence(20, (16, 32), "handheld", seed=5, textureless_fraction=0.25)
+    b = make_sequence(20, (16, 32), "handheld", seed=5, textureless_fraction=0.25)
+    np.testing.assert_array_equal(a.poses, b.poses)
+    assert (~a.textured).sum() == 5
+    frames_a, frames_b = list(a.frames()), list(b.frames())
+    assert all(np.array_equal(x, y) for x, y in zip(frames_a, frames_b, strict=True))
+    assert not np.array_equal(make_sequence(20, (16, 32), "handheld", seed=6).poses, a.poses)
+
+
+def test_car_motion_is_kitti_like():
+    poses, times = car_motion(600, np.random.default_rng(0))
+    speed = np.linalg.norm(np.diff(poses[:, :3, 3], axis=0), axis=-1) / np.diff(times)
+    assert speed.max() <= 25.0 + 1e-9 and speed.max() > 10
+    assert np.allclose(np.diff(times), 0.1) and np.allclose(poses[0], np.eye(4))
+    assert np.abs(poses[:, 1, 3]).max() < 1e-9  # the camera stays at its height (y down)
+
+
+@pytest.mark.parametrize(("layout", "motion"), [("kitti", "car"), ("tum", "handheld")])
+def test_cli_writes_the_real_layouts(tmp_path, layout, motion):
+    argv = ["--out", str(tmp_path), "--layout", layout, "--sequences", "2", "--frames", "6", "--size", "16x32",
+            "--seed", "1", "--motion", motion]
+    assert main(argv) == 0
+    if layout == "kitti":
+        sequence = kitti.read_sequence(tmp_path, "01")
+        assert (tmp_path / "sequences" / "01" / "image_2" / "000005.png").is_file()
+        assert kitti.read_calib(tmp_path / "sequences" / "01" / "calib.txt").keys() == {"P0", "P1", "P2", "P3", "Tr"}
+    else:
+        sequence = tum.read_sequence(tmp_path / "rgbd_dataset_synth_01", missing_gt="error")
+    assert len(sequence) == 6 and sequence.native_size == (16, 32)
+    expected = make_sequence(6, (16, 32), motion, seed=1001)
+    T0 = np.linalg.inv(sequence.poses[0])
+    np.testing.assert_allclose(T0 @ sequence.poses, np.linalg.inv(expected.poses[0]) @ expected.poses, atol=1e-9)
+
+
+def test_cli_rejects_bad_options(tmp_path):
+    with pytest.raises(SystemExit):
+        main(["--out", str(tmp_path), "--size", "16by32"])
+    with pytest.raises(SystemExit):
+        main(["--out", str(tmp_path), "--textureless-fraction", "1.5"])

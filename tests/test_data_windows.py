@@ -1,0 +1,92 @@
+"""Windows and DataModules: the batch contract of docs/architecture.md, splits, sequences(), mixing."""
+
+from collections import Counter
+
+import numpy as np
+import pytest
+import torch
+
+from dvo.data import kitti
+from dvo.data.datamodules import KittiDataModule, MixedDataModule, SyntheticDataModule, TumDataModule
+from dvo.data.sequence import SequenceReader
+from dvo.data.windows import WindowDataset
+from dvo.errors import ConfigError, DataError
+from tests.data.kitti.data import write_kitti
+from tests.data.tum.data import write_tum
+
+
+@pytest.fixture
+def kitti_root(tmp_path):
+    write_kitti(tmp_path / "kitti", "00", frames=9)
+    write_kitti(tmp_path / "kitti", "01", frames=7, seed=1)
+    return tmp_path / "kitti"
+
+
+def test_window_contents(kitti_root):
+    reader = SequenceReader(kitti.read_sequence(kitti_root, "00"), (8, 12))
+    windows = WindowDataset([reader], seq_len=3, stride=2, skips=[1, 2])
+    assert [(s, k) for _, s, k in windows.windows] == [(0, 1), (2, 1), (4, 1), (6, 1), (0, 2), (2, 2), (4, 2)]
+    item = windows[5]  # start 2, skip 2: frames 2, 4, 6
+    assert item["images"].shape == (3, 3, 8, 12) and item["images"].dtype == torch.uint8
+    assert item["frame_index"].tolist() == [2, 4, 6]
+    assert torch.allclose(item["poses"][0], torch.eye(4))
+    T = reader.poses[[2, 4, 6]]
+    assert torch.allclose(item["poses"][2].double(), torch.linalg.inv(T[0]) @ T[2], atol=1e-6)
+    assert torch.allclose(item["rel_poses"][1].double(), torch.linalg.inv(T[1]) @ T[2], atol=1e-6)
+    assert item["timestamps"].dtype == torch.float64 and item["sequence"] == "00" and item["dataset"] == "kitti"
+    assert torch.equal(item["images"][1], reader.frames([4])[0])
+
+
+def test_sequence_shorter_than_window(kitti_root):
+    reader = SequenceReader(kitti.read_sequence(kitti_root, "01"))
+    with pytest.raises(DataError, match=r"sequence 01 \(kitti\) has 7 frames, shorter than a window of 4 frames "
+                                        r"at skip 3 \(10 frames\)"):
+        WindowDataset([reader], seq_len=4, skips=[1, 3])
+
+
+def test_kitti_datamodule_batches_and_sequences(kitti_root, tmp_path):
+    dm = KittiDataModule(str(kitti_root), ["00"], ["01"], [], image_size=[8, 12], seq_len=3, batch_size=2,
+                         cache_dir=str(tmp_path / "cache"))
+    dm.prepare_data()
+    batch = next(iter(dm.train_dataloader()))
+    assert batch["images"].shape == (2, 3, 3, 8, 12) and batch["intrinsics"].shape == (2, 3, 3)
+    assert batch["rel_poses"].shape == (2, 2, 4, 4) and batch["dataset"] == ["kitti", "kitti"]
+    whole = next(iter(dm.val_dataloader()))
+    assert whole["images"].shape == (1, 7, 3, 8, 12) and whole["poses"].shape == (1, 7, 4, 4)
+    (reader,) = dm.sequences("val")
+    assert reader.name == "01" and len(reader) == 7 and reader.poses.shape == (7, 4, 4)
+    assert torch.equal(reader.frames(range(2, 5)), whole["images"][0, 2:5])
+    with pytest.raises(DataError, match=r"KittiDataModule: the test split lists no sequences"):
+        dm.test_dataloader()
+
+
+def test_tum_datamodule_reads_fake_layout(tmp_path):
+    write_tum(tmp_path / "tum", frames=8)
+    dm = TumDataModule(str(tmp_path / "tum"), ["rgbd_dataset_freiburg1_fake"], [], [], image_size=[6, 8],
+                       seq_len=4, batch_size=5, cache_dir=None)
+    batch = next(iter(dm.train_dataloader()))
+    assert batch["images"].shape == (5, 4, 3, 6, 8) and set(batch["dataset"]) == {"tum"}
+
+
+def test_synthetic_and_mixed(tmp_path):
+    common = {"root": str(tmp_path / "synth"), "sequences": 2, "frames": 8}
+    dm = SyntheticDataModule(**common, image_size=[16, 32], seq_len=3, cache_dir=str(tmp_path / "cache"))
+    dm.prepare_data()
+    assert len(dm.train_dataset()) == 6 and [r.name for r in dm.sequences("val")] == ["01"]
+    assert (dm.folder / ".complete").is_file()
+    mixed = MixedDataModule({"car": {"kind": "synthetic", **common},
+                             "room": {"kind": "synthetic", **common, "layout": "tum", "motion": "handheld"}},
+                            image_size=[16, 32], weights={"car": 3.0, "room": 1.0}, epoch_size=400, seq_len=3,
+                            batch_size=400, cache_dir=str(tmp_path / "cache"))
+    counts = Counter(next(iter(mixed.train_dataloader()))["dataset"])
+    assert counts["kitti"] + counts["tum"] == 400 and 0.65 < counts["kitti"] / 400 < 0.85
+    assert [r.dataset for r in mixed.sequences("test")] == ["kitti", "tum"]
+    with pytest.raises(ConfigError, match=r"component a: \['seq_len'\] are shared settings"):
+        MixedDataModule({"a": {"kind": "synthetic", "seq_len": 5}}, image_size=[16, 32])
+
+
+def test_intrinsics_scale_with_resize(kitti_root):
+    sequence = kitti.read_sequence(kitti_root, "00")
+    K = SequenceReader(sequence, (32, 48)).intrinsics.double().numpy()
+    np.testing.assert_allclose(K[:2, 2], (sequence.intrinsics[:2, 2] + 0.5) * 2 - 0.5)
+    assert K[0, 0] == pytest.approx(2 * sequence.intrinsics[0, 0])
