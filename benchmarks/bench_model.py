@@ -3,12 +3,13 @@ parameter counts, and streaming over 2,000 frames (frames/s, resident memory).
 
 Per-frame latency is the time of one window forward (batch 1, encoder included, no gradients) divided by
 its T-1 new frames: windows chained with one shared frame (StreamingVO's default stride T-1) process each
-frame once. The paper width runs at 1280x384 with 2 repeats (about 0.5 s per frame on 2 CPU cores); the
-tiny preset (width 1/16, 128x384) with 7.
+frame once. The paper width runs at 1280x384 with 1 repeat after a warm-up (0.5 to 1.5 s per frame on 2 shared CPU
+cores); the tiny preset (width 1/16, 128x384) with 7, medians. Lengths are interleaved within each repeat.
 """
 
 from __future__ import annotations
 
+import statistics
 import time
 from pathlib import Path
 
@@ -19,7 +20,7 @@ from dvo.model import AdaptiveMemoryVO, StreamingVO
 
 SUITE = "model"
 LENGTHS = (5, 7, 9, 11)
-PRESETS = {"tiny": (1 / 16, 128, 384, 7), "paper": (1.0, 384, 1280, 2)}  # width, H, W, repeats
+PRESETS = {"tiny": (1 / 16, 128, 384, 7), "paper": (1.0, 384, 1280, 1)}  # width, H, W, repeats
 PAPER_MS = {"tracking": 12.4, 5: 13.1, 7: 14.4, 9: 16.4, 11: 17.8}  # GTX 1080Ti, per frame
 STREAM_FRAMES, STREAM_CHECK = 2000, 500
 STREAM_WINDOW = 11
@@ -41,22 +42,25 @@ def _latency(preset: str) -> list[Result]:
         model = AdaptiveMemoryVO(mode=mode, width=width).eval()
         params = sum(p.numel() for p in model.parameters())
         results.append(Result(SUITE, f"params {preset} {mode}", params, "count", f"width {width:g}"))
+        windows = {T: torch.rand(1, T, 3, H, W) for T in LENGTHS}
+        times: dict[int, list[float]] = {T: [] for T in LENGTHS}
         with torch.no_grad():
-            model(torch.rand(1, 2, 3, H, W))  # warm-up
-            for T in LENGTHS:
-                images = torch.rand(1, T, 3, H, W)
-                seconds = median_time(lambda m=model, x=images: m(x), repeats=repeats, warmup=0)
-                per_frame[mode, T] = 1000 * seconds / (T - 1)
-                paper = PAPER_MS["tracking" if mode == "tracking" else T]
-                results.append(
-                    Result(
-                        SUITE,
-                        f"latency {preset} {mode} T={T}",
-                        per_frame[mode, T],
-                        "ms/frame",
-                        f"{W}x{H}, batch 1, median of {repeats}, window time / (T-1); paper {paper} ms (1080Ti)",
-                    )
+            model(windows[LENGTHS[0]])  # warm-up
+            for _ in range(repeats):  # lengths interleaved, so that load from other processes hits all alike
+                for T in LENGTHS:
+                    times[T].append(median_time(lambda m=model, x=windows[T]: m(x), repeats=1, warmup=0))
+        for T in LENGTHS:
+            per_frame[mode, T] = 1000 * statistics.median(times[T]) / (T - 1)
+            paper = PAPER_MS["tracking" if mode == "tracking" else T]
+            results.append(
+                Result(
+                    SUITE,
+                    f"latency {preset} {mode} T={T}",
+                    per_frame[mode, T],
+                    "ms/frame",
+                    f"{W}x{H}, batch 1, median of {repeats}, window time / (T-1); paper {paper} ms (1080Ti)",
                 )
+            )
     ratio = per_frame["full", 11] / per_frame["full", 5]
     results.append(
         Result(
