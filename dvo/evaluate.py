@@ -287,4 +287,3 @@ def main(argv: list[str]) -> int:
     if args.plots:
         _write_plots(args.plots, pairs, result, args.format, align, directory)
     return 0
-

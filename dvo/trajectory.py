@@ -43,9 +43,7 @@ class Trajectory:
         if self.poses.dim() != 3 or self.poses.shape[-2:] != (4, 4):
             raise ValueError(f"poses must have shape (N, 4, 4), got {tuple(self.poses.shape)}")
         if self.timestamps is not None and self.timestamps.shape != self.poses.shape[:1]:
-            raise ValueError(
-                f"timestamps must have shape ({len(self.poses)},), got {tuple(self.timestamps.shape)}"
-            )
+            raise ValueError(f"timestamps must have shape ({len(self.poses)},), got {tuple(self.timestamps.shape)}")
 
     def __len__(self) -> int:
         return self.poses.shape[0]
@@ -214,4 +212,3 @@ def associate(
         matched[torch.nonzero(alive).squeeze(1)[dominant]] = True
         alive &= open_a[index_a] & open_b[index_b]
     return index_a[matched], index_b[matched]
-

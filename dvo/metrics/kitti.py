@@ -180,4 +180,3 @@ class KittiDrift(SequenceMetric):
         per_sequence = {name: summarise(Segments(**data.of(i)[0])) for i, name in enumerate(data.names)}
         pooled = summarise(Segments(**data.rows))
         return {**pooled, "per_sequence": per_sequence, "average": average(per_sequence, AVERAGED)}
-

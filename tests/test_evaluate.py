@@ -1,0 +1,87 @@
+"""`dvo evaluate` through the real entry point, on the real trajectories."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+
+from dvo.cli import main
+from dvo.evaluate import AVERAGE_LABEL, POOLED_LABEL, evaluate_kitti
+from dvo.trajectory import read_kitti
+
+ORB_00 = (0.6997337, 0.2533521, 3283)  # KITTI devkit values (see tests/test_metrics.py)
+
+
+@pytest.fixture
+def files(shared_data):
+    folder = shared_data / "trajectories"
+    return {
+        "gt00": folder / "kitti_gt" / "00.txt",
+        "orb00": folder / "estimates" / "KITTI_00_ORB.txt",
+        "sptam00": folder / "estimates" / "KITTI_00_SPTAM.txt",
+        "desk_gt": folder / "estimates" / "fr2_desk_groundtruth.txt",
+        "desk_mono": folder / "estimates" / "fr2_desk_ORB_kf_mono.txt",
+    }
+
+
+def test_kitti_file_with_json_and_plots(files, tmp_path, capsys):
+    out, plots = tmp_path / "out.json", tmp_path / "plots"
+    args = ["evaluate", "--gt", str(files["gt00"]), "--est", str(files["orb00"]), "--format", "kitti"]
+    assert main([*args, "--json", str(out), "--plots", str(plots)]) == 0
+    result = json.loads(out.read_text())
+    assert {"t_rel", "r_rel", "n_segments", "ate", "per_length", "per_speed"} <= result.keys()
+    assert (result["t_rel"], result["r_rel"]) == pytest.approx(ORB_00[:2], rel=2e-4)
+    assert result["n_segments"] == ORB_00[2] and result["align"] == "none"
+    assert [row["length"] for row in result["per_length"]] == [100.0 * k for k in range(1, 9)]
+    assert all(row["n_segments"] >= 3 for row in result["per_speed"])
+    for name in ("trajectory.png", "drift_vs_length.png", "drift_vs_speed.png"):
+        assert (plots / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "3283" in capsys.readouterr().out
+
+
+def test_kitti_directory_form_reports_sequences_average_and_pooled(files, tmp_path, capsys):
+    gt_dir, est_dir = tmp_path / "gt", tmp_path / "est"
+    gt_dir.mkdir()
+    est_dir.mkdir()
+    for name, est in (("00", "orb00"), ("99", "sptam00")):  # two sequences sharing 00's ground truth
+        shutil.copy(files["gt00"], gt_dir / f"{name}.txt")
+        shutil.copy(files[est], est_dir / f"{name}.txt")
+    out = tmp_path / "out.json"
+    args = ["evaluate", "--gt-dir", str(gt_dir), "--est-dir", str(est_dir), "--format", "kitti"]
+    assert main([*args, "--sequences", "00", "99", "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert AVERAGE_LABEL in printed and POOLED_LABEL["kitti"] in printed
+    result = json.loads(out.read_text())
+    seq = result["sequences"]
+    assert seq["00"]["t_rel"] == pytest.approx(ORB_00[0], rel=2e-4)
+    assert result["average"]["t_rel"] == pytest.approx((seq["00"]["t_rel"] + seq["99"]["t_rel"]) / 2)
+    assert result["pooled"]["n_segments"] == 2 * ORB_00[2]
+
+
+def test_tum_monocular_sim3_reports_scale(files, tmp_path):
+    out = tmp_path / "out.json"
+    args = ["evaluate", "--gt", str(files["desk_gt"]), "--est", str(files["desk_mono"]), "--format", "tum"]
+    with pytest.warns(UserWarning, match="repeated timestamp"):
+        assert main([*args, "--align", "sim3", "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert {"ate", "rpe_trans", "rpe_rot", "n_pairs", "scale"} <= result.keys()
+    assert result["ate"] == pytest.approx(0.00789978, rel=2e-4)
+    assert result["scale"] == pytest.approx(2.2283438, rel=2e-4)
+
+
+def test_kitti_line_counts_must_agree(files, tmp_path, capsys):
+    short = tmp_path / "short.txt"
+    short.write_text("".join(files["orb00"].read_text().splitlines(keepends=True)[:100]))
+    assert main(["evaluate", "--gt", str(files["gt00"]), "--est", str(short), "--format", "kitti"]) == 2
+    err = capsys.readouterr().err
+    assert str(files["gt00"]) in err and str(short) in err and "4541" in err and "100" in err
+
+
+def test_library_scale_alignment_changes_only_t_rel(files):
+    gt, est = read_kitti(files["gt00"]), read_kitti(files["orb00"])
+    plain, scaled = evaluate_kitti(gt, est), evaluate_kitti(gt, est, "scale")
+    assert scaled["r_rel"] == pytest.approx(plain["r_rel"], rel=1e-12)
+    assert scaled["t_rel"] != pytest.approx(plain["t_rel"], rel=1e-3) and "scale" in scaled
+    assert evaluate_kitti(gt, est, "se3")["t_rel"] == pytest.approx(plain["t_rel"], rel=1e-9)
