@@ -124,7 +124,14 @@ def drift(t_err: torch.Tensor, r_err: torch.Tensor) -> dict[str, float]:
     return {"t_rel": T_SCALE * float(t_err.mean()), "r_rel": R_SCALE * float(r_err.mean()), "n_segments": n}
 
 
-def _binned(key: torch.Tensor, centres: tuple[float, ...], half_width: float, t_err, r_err, name: str) -> list[dict]:
+def _binned(
+    key: torch.Tensor,
+    centres: tuple[float, ...],
+    half_width: float,
+    t_err: torch.Tensor,
+    r_err: torch.Tensor,
+    name: str,
+) -> list[dict]:
     """Mean drift per bin `|key - centre| < half_width`, for bins with at least MIN_SEGMENTS segments."""
     c = torch.tensor(centres, dtype=torch.float64, device=key.device)
     member = ((key[:, None] - c[None, :]).abs() < half_width).double()  # (S, bins)
