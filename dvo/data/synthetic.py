@@ -447,13 +447,23 @@ def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tu
     """Render `sequences` sequences of `frames` frames into `out` in the KITTI or TUM layout.
 
     Sequence i is named `NN` = `i:02d` and uses seed `seed * SEED_STRIDE + i`. Returns the folders written.
+    Rendering runs on one torch thread: the per-frame tensors are small, and on a loaded machine several
+    threads spend far more time synchronising than computing (measured 20x slower on 2 busy cores).
     """
     out = Path(out)
-    folders = []
-    for i in range(sequences):
-        sequence = make_sequence(frames, size, motion, seed * SEED_STRIDE + i, textureless_fraction)
-        if layout == "kitti":
-            folders.append(write_kitti_sequence(out, f"{i:02d}", sequence))
-        else:
-            folders.append(write_tum_sequence(out, f"{i:02d}", sequence, TUM_EPOCH + i * TUM_SEQUENCE_GAP))
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        folders = [_write(out, layout, i, make_sequence(frames, size, motion, seed * SEED_STRIDE + i,
+                                                       textureless_fraction)) for i in range(sequences)]
+    finally:
+        torch.set_num_threads(threads)
     return folders
+
+
+def _write(out: Path, layout: str, i: int, sequence: SyntheticSequence) -> Path:
+    """Write sequence number i in `layout`."""
+    if layout == "kitti":
+        return write_kitti_sequence(out, f"{i:02d}", sequence)
+    return write_tum_sequence(out, f"{i:02d}", sequence, TUM_EPOCH + i * TUM_SEQUENCE_GAP)
+

@@ -1,0 +1,71 @@
+"""Data loading: KITTI loader frames/s on the real sequence 06 sample, cold (PNG decode + resize) and from
+the frame cache, with 0 and 2 DataLoader workers; the cache speed-up; `dvo synth` time of the demo set."""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+from torch.utils.data import DataLoader
+
+from benchmarks.common import Result, median_time
+from dvo.data import kitti
+from dvo.data.cache import FrameCache
+from dvo.data.sequence import SequenceReader
+from dvo.data.synthetic import generate
+from dvo.data.windows import WindowDataset
+
+KITTI_ROOT = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "kitti" / "dataset"
+SIZES = ((384, 1280), (192, 640))
+WORKERS = (0, 2)
+SEQ_LEN = 5  # windows laid end to end (stride = SEQ_LEN), so each frame is read once per pass
+DEMO = {"layout": "kitti", "sequences": 3, "frames": 300, "size": (64, 192), "seed": 0, "motion": "car"}
+REPEATS = 3
+
+
+def _frames_per_second(reader: SequenceReader, workers: int) -> float:
+    windows = WindowDataset([reader], SEQ_LEN, stride=SEQ_LEN)
+    loader = DataLoader(windows, batch_size=1, num_workers=workers)
+
+    def one_pass() -> None:
+        for _ in loader:
+            pass
+
+    return len(windows) * SEQ_LEN / median_time(one_pass, repeats=REPEATS)
+
+
+def _loader_results() -> list[Result]:
+    sequence = kitti.read_sequence(KITTI_ROOT, "06", camera="image_0")
+    results = []
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = FrameCache(tmp)
+        for H, W in SIZES:
+            start = time.perf_counter()
+            cached = cache.reader(sequence, (H, W))
+            build = time.perf_counter() - start
+            results.append(Result("data", f"kitti cache build {W}x{H}", len(sequence) / build, "frames/s",
+                                  "real 06, 51 grey 1226x370 PNG"))
+            for workers in WORKERS:
+                cold = _frames_per_second(SequenceReader(sequence, (H, W)), workers)
+                warm = _frames_per_second(cached, workers)
+                note = f"real 06, windows of {SEQ_LEN}, {workers} workers (worker start-up included)"
+                results += [Result("data", f"kitti loader cold {W}x{H} w{workers}", cold, "frames/s", note),
+                            Result("data", f"kitti loader cached {W}x{H} w{workers}", warm, "frames/s", note),
+                            Result("data", f"kitti cache speed-up {W}x{H} w{workers}", warm / cold, "ratio", note)]
+    return results
+
+
+def _synth_result() -> Result:
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        generate(tmp, **DEMO)
+        seconds = time.perf_counter() - start
+    H, W = DEMO["size"]
+    return Result("data", "dvo synth demo set", seconds, "s",
+                  f"{DEMO['sequences']} x {DEMO['frames']} frames at {W}x{H}, car, KITTI layout; target < 60 s")
+
+
+def run() -> list[Result]:
+    results = _loader_results() if KITTI_ROOT.is_dir() else []
+    return [*results, _synth_result()]
