@@ -99,7 +99,10 @@ def summary_rows(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]]) -> l
     rows = []
     for point, spec in cells:
         results = read_results(spec.run)
-        split, values = ("test", results["test"]) if "test" in results else ("val", results.get("fit", {}).get("val", {}))
+        if "test" in results:
+            split, values = "test", results["test"]
+        else:
+            split, values = "val", results.get("fit", {}).get("val", {})
         row: dict[str, Any] = {sweep.label(k): v for k, v in point.items()}
         row["run"] = spec.name
         row["status"] = "finished" if is_finished(spec) else "incomplete"

@@ -62,7 +62,8 @@ class Search:
                 raise ConfigError(f"{path}: `{key}` is missing or empty")
         for key, spec in raw["space"].items():
             if spec.get("type") not in _SUGGEST:
-                raise ConfigError(f"{path}: space.{key}.type must be one of {sorted(_SUGGEST)}, got {spec.get('type')!r}")
+                kind = spec.get("type")
+                raise ConfigError(f"{path}: space.{key}.type must be one of {sorted(_SUGGEST)}, got {kind!r}")
         if raw.get("direction", "minimize") not in ("minimize", "maximize"):
             raise ConfigError(f"{path}: direction must be minimize or maximize")
         return cls(

@@ -28,12 +28,13 @@ from typing import Any
 
 import lightning as L
 import torch
-from torch.utils.data import ConcatDataset, DataLoader, Dataset, WeightedRandomSampler
+from torch.utils.data import ConcatDataset, DataLoader, Dataset
 
 from dvo.data import kitti, tum
 from dvo.data.cache import FrameCache
 from dvo.data.chairs import ChairsDataset
 from dvo.data.kitti import KITTI_TEST, KITTI_TRAIN
+from dvo.data.resumable import EpochSampler, ResumableDataLoader
 from dvo.data.sequence import Sequence, SequenceReader
 from dvo.data.synthetic import generate
 from dvo.data.tum import TUM_TEST, TUM_TRAIN
@@ -72,6 +73,17 @@ class SequenceDataset(Dataset):
             item["poses"] = (inverse(reader.poses[0]) @ reader.poses).float()
             item["rel_poses"] = relative_poses(reader.poses).float()
         return item
+
+
+def _run_seed() -> int:
+    """The seed `seed_everything` gave torch, which orders the training windows of every epoch."""
+    return torch.initial_seed() % 2**31
+
+
+def sequence_loader(readers: list[SequenceReader], num_workers: int) -> DataLoader:
+    """Whole sequences, one a batch, in order; under DDP each rank takes every world_size-th sequence."""
+    dataset = SequenceDataset(readers)
+    return DataLoader(dataset, batch_size=1, sampler=EpochSampler(len(dataset), shuffle=False), num_workers=num_workers)
 
 
 class VODataModule(L.LightningDataModule):
@@ -129,11 +141,12 @@ class VODataModule(L.LightningDataModule):
         return WindowDataset(self.sequences("train"), self.seq_len, self.stride, self.skips)
 
     def train_dataloader(self) -> DataLoader:
-        return DataLoader(self.train_dataset(), batch_size=self.batch_size, shuffle=True,
-                          num_workers=self.num_workers, persistent_workers=self.num_workers > 0)
+        dataset = self.train_dataset()
+        return ResumableDataLoader(dataset, EpochSampler(len(dataset), seed=_run_seed()), batch_size=self.batch_size,
+                                   num_workers=self.num_workers, persistent_workers=self.num_workers > 0)
 
     def _sequence_loader(self, split: str) -> DataLoader:
-        return DataLoader(SequenceDataset(self.sequences(split)), batch_size=1, num_workers=self.num_workers)
+        return sequence_loader(self.sequences(split), self.num_workers)
 
     def val_dataloader(self) -> DataLoader:
         return self._sequence_loader("val")
@@ -327,13 +340,13 @@ class MixedDataModule(L.LightningDataModule):
         total = sum(self.weights[n] for n in names)
         per_window = torch.cat([torch.full((len(p),), self.weights[n] / total / len(p), dtype=torch.float64)
                                 for n, p in zip(names, parts, strict=True)])
-        generator = torch.Generator().manual_seed(self.seed)
-        sampler = WeightedRandomSampler(per_window, self.epoch_size or len(per_window), generator=generator)
-        return DataLoader(ConcatDataset(parts), batch_size=self.batch_size, sampler=sampler,
-                          num_workers=self.num_workers, persistent_workers=self.num_workers > 0)
+        sampler = EpochSampler(len(per_window), weights=per_window.tolist(),
+                               num_samples=self.epoch_size or len(per_window), seed=self.seed)
+        return ResumableDataLoader(ConcatDataset(parts), sampler, batch_size=self.batch_size,
+                                   num_workers=self.num_workers, persistent_workers=self.num_workers > 0)
 
     def _sequence_loader(self, split: str) -> DataLoader:
-        return DataLoader(SequenceDataset(self.sequences(split)), batch_size=1, num_workers=self.num_workers)
+        return sequence_loader(self.sequences(split), self.num_workers)
 
     def val_dataloader(self) -> DataLoader:
         return self._sequence_loader("val")

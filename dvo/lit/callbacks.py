@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +18,7 @@ import torch
 from lightning.pytorch.loggers import WandbLogger
 
 from dvo.lit.evaluation import evaluate_sequences
-from dvo.model.network import AdaptiveMemoryVO, Mode
+from dvo.model.network import Mode
 
 
 def _scalars(metrics: dict[str, Any], prefix: str) -> dict[str, float]:
@@ -31,6 +29,27 @@ def _scalars(metrics: dict[str, Any], prefix: str) -> dict[str, float]:
         if isinstance(value, int | float) and not isinstance(value, bool):
             out[f"{key.removeprefix(prefix)}"] = float(value)
     return out
+
+
+class LastCheckpoint(L.Callback):
+    """`last.ckpt` every `every_n_steps` training steps and when training ends (atomic, via the trainer's
+    checkpoint IO). A NaN loss raises before the step is counted, so the file always holds good weights."""
+
+    def __init__(self, path: str | Path, every_n_steps: int) -> None:
+        self.path, self.every_n_steps = Path(path), every_n_steps
+        self._saved_step = -1
+
+    def _save(self, trainer: L.Trainer) -> None:
+        if trainer.global_step != self._saved_step:
+            trainer.save_checkpoint(self.path)
+            self._saved_step = trainer.global_step
+
+    def on_train_batch_end(self, trainer: L.Trainer, pl_module: L.LightningModule, *args: Any) -> None:
+        if self.every_n_steps > 0 and trainer.global_step % self.every_n_steps == 0:
+            self._save(trainer)
+
+    def on_train_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        self._save(trainer)
 
 
 class ResultsCallback(L.Callback):
@@ -59,21 +78,6 @@ class ResultsCallback(L.Callback):
     def on_test_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         metrics = {k: v for k, v in _scalars(trainer.callback_metrics, "").items() if k.startswith("test/")}
         self._update(trainer, "test", metrics)
-
-
-@contextmanager
-def ablated(network: AdaptiveMemoryVO, mode: str) -> Iterator[None]:
-    """Temporarily evaluate a `full` network as `no_temporal` or `no_spatial` (or `full`)."""
-    if network.mode is not Mode.FULL:
-        raise ValueError(f"attention ablation needs a network in 'full' mode, got {network.mode.value!r}")
-    refining = network.refining
-    saved = refining.temporal, refining.spatial
-    refining.temporal = mode != Mode.NO_TEMPORAL.value
-    refining.spatial = mode != Mode.NO_SPATIAL.value
-    try:
-        yield
-    finally:
-        refining.temporal, refining.spatial = saved
 
 
 class _SweepCallback(L.Callback):

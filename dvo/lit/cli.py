@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -20,10 +21,10 @@ from lightning.pytorch.callbacks import Callback, ModelCheckpoint
 from lightning.pytorch.cli import LightningArgumentParser, LightningCLI, SaveConfigCallback
 from lightning.pytorch.loggers import CSVLogger, Logger, WandbLogger
 
+from dvo.errors import DataError
+from dvo.lit.callbacks import LastCheckpoint, ResultsCallback
 from dvo.lit.checkpoint_io import AtomicCheckpointIO
 from dvo.lit.run import RunDir, run_name
-
-MONITOR = "val/t_rel"  # the checkpoint kept as best.ckpt; lower is better
 
 
 class RunConfigCallback(SaveConfigCallback):
@@ -45,12 +46,17 @@ class DvoCLI(LightningCLI):
         parser.add_argument("--group", type=str | None, default=None, help="wandb group (sweeps set it)")
         parser.add_argument("--wandb", type=bool, default=True, help="Log to wandb (offline unless WANDB_MODE)")
         parser.add_argument("--save_every_n_steps", type=int, default=200, help="last.ckpt interval in steps")
+        parser.add_argument("--monitor", type=str, default="val/t_rel", help="metric of best.ckpt (lower is better)")
 
     def before_instantiate_classes(self) -> None:
         cfg = self.config[self.subcommand]
         flat = _plain(cfg)
         files = [str(p) for p in (cfg.get("config") or [])]
         self.run = RunDir(Path(cfg.runs_dir) / (cfg.name or run_name(flat, files)))
+        if cfg.get("ckpt_path") == "last":
+            if not self.run.last_checkpoint.is_file():
+                raise DataError(f"--ckpt_path last: {self.run.last_checkpoint} does not exist")
+            cfg.ckpt_path = str(self.run.last_checkpoint)
         if self.subcommand == "fit" and cfg.get("ckpt_path") is None and self.run.last_checkpoint.is_file():
             cfg.ckpt_path = str(self.run.last_checkpoint)
             print(f"dvo: resuming {self.run.name} from {self.run.last_checkpoint}", file=sys.stderr)
@@ -58,6 +64,8 @@ class DvoCLI(LightningCLI):
     def _instantiate_trainer(self, config: dict[str, Any], callbacks: list[Callback]) -> Trainer:
         cfg = self.config[self.subcommand]
         config["default_root_dir"] = str(self.run.root)
+        # dvo's loaders shard and resume their own sampling (dvo.data.resumable).
+        config["use_distributed_sampler"] = False
         if config.get("logger") in (None, True):
             config["logger"] = self._loggers(cfg)
         plugins = config.get("plugins") or []
@@ -82,26 +90,16 @@ class DvoCLI(LightningCLI):
             )
         return loggers
 
-    def _checkpoints(self, every_n_steps: int) -> list[ModelCheckpoint]:
-        last = ModelCheckpoint(
-            dirpath=self.run.checkpoints,
-            filename="last",
-            every_n_train_steps=every_n_steps,
-            save_top_k=1,
-            save_on_train_epoch_end=True,
-            enable_version_counter=False,
-        )
-        # `last.ckpt` is the checkpoint above; Lightning's `--ckpt_path last` finds it by this name.
-        last.CHECKPOINT_NAME_LAST = "last"
+    def _checkpoints(self, every_n_steps: int) -> list[Callback]:
         best = ModelCheckpoint(
             dirpath=self.run.checkpoints,
             filename="best",
-            monitor=MONITOR,
+            monitor=self.config[self.subcommand].monitor,
             mode="min",
             save_top_k=1,
             enable_version_counter=False,
         )
-        return [last, best]
+        return [LastCheckpoint(self.run.last_checkpoint, every_n_steps), best, ResultsCallback()]
 
 
 def _plain(cfg: Namespace) -> dict[str, Any]:
@@ -111,6 +109,7 @@ def _plain(cfg: Namespace) -> dict[str, Any]:
 
 def lightning_main(argv: list[str]) -> int:
     """Entry point of the Lightning subcommands; `argv` starts with the subcommand."""
+    warnings.filterwarnings("ignore", message="LightningCLI's args parameter is intended")
     DvoCLI(
         model_class=None,
         datamodule_class=None,

@@ -99,7 +99,7 @@ class VOModule(L.LightningModule):
                 f"batch {batch_idx}); stopping. The last good checkpoint is kept in checkpoints/last.ckpt."
             )
         B = batch["images"].shape[0]
-        self.log_dict({f"train/{k}": v for k, v in losses.items()}, batch_size=B, prog_bar=False)
+        self.log_dict({"train/local": losses["local"], "train/global": losses["global_"]}, batch_size=B)
         self.log("train/loss", loss, batch_size=B, prog_bar=True)
         return loss
 

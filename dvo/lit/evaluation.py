@@ -1,0 +1,115 @@
+"""Trajectory metrics over whole sequences during validation and test.
+
+`SequenceMetrics` routes each sequence to the metric its dataset is judged by (KITTI drift for
+KITTI-like sequences, TUM RPE for TUM-like ones; ATE for both) and flattens the results into scalars
+for the loggers: `t_rel`, `r_rel` (pooled over all segments, as the KITTI server), `t_rel_avg`,
+`r_rel_avg` (plain mean of sequences, the paper's Avg row), `t_rel/<seq>`, `r_rel/<seq>`, `rpe_trans`,
+`rpe_rot` (and per sequence), `ate`. Keys of a dataset that saw no sequence are left out.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager, nullcontext
+from typing import Any
+
+import lightning as L
+import torch
+from torch import nn
+
+from dvo.geometry import AlignMode
+from dvo.metrics.ate import AbsoluteTrajectoryError
+from dvo.metrics.kitti import KittiDrift
+from dvo.metrics.tum import RelativePoseError
+from dvo.model.network import AdaptiveMemoryVO, Mode
+
+
+class SequenceMetrics(nn.Module):
+    """KITTI drift, TUM RPE and ATE over the sequences of one split."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.kitti = KittiDrift()
+        self.rpe = RelativePoseError()
+        self.ate = AbsoluteTrajectoryError(align=AlignMode.SE3)
+        self.trajectories: dict[str, tuple[torch.Tensor, torch.Tensor]] = {}
+
+    def update(
+        self, est: torch.Tensor, gt: torch.Tensor, timestamps: torch.Tensor, sequence: str, dataset: str
+    ) -> None:
+        """One whole sequence: est, gt (N, 4, 4), timestamps (N,) seconds."""
+        est, gt, timestamps = est.double(), gt.double(), timestamps.double()
+        if dataset == "kitti":
+            self.kitti.update(est, gt, sequence=sequence)
+        else:
+            self.rpe.update(timestamps, est, timestamps, gt, sequence=sequence)
+        self.ate.update(est, gt, sequence=sequence)
+        self.trajectories[sequence] = (est.cpu(), gt.cpu())
+
+    def compute(self) -> dict[str, float]:
+        """Every metric is computed on every rank (their DDP sync is collective), also without data."""
+        out: dict[str, float] = {}
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=".*was called before the ``update`` method.*")
+            kitti, rpe, ate = self.kitti.compute(), self.rpe.compute(), self.ate.compute()
+        if kitti["n_segments"] > 0:
+            out.update(t_rel=kitti["t_rel"], r_rel=kitti["r_rel"])
+            out.update(t_rel_avg=kitti["average"]["t_rel"], r_rel_avg=kitti["average"]["r_rel"])
+            for name, values in kitti["per_sequence"].items():
+                out[f"t_rel/{name}"], out[f"r_rel/{name}"] = values["t_rel"], values["r_rel"]
+        if rpe["n_pairs"] > 0:
+            out.update(rpe_trans=rpe["rpe_trans"], rpe_rot=rpe["rpe_rot"])
+            for name, values in rpe["per_sequence"].items():
+                out[f"rpe_trans/{name}"], out[f"rpe_rot/{name}"] = values["rpe_trans"], values["rpe_rot"]
+        if ate["n_positions"] > 0:
+            out["ate"] = ate["ate"]
+        return {k: float(v) for k, v in out.items()}
+
+    def reset(self) -> None:
+        for metric in (self.kitti, self.rpe, self.ate):
+            metric.reset()
+        self.trajectories = {}
+
+
+@contextmanager
+def ablated(network: AdaptiveMemoryVO, mode: str) -> Iterator[None]:
+    """Temporarily evaluate a `full` network as `no_temporal` or `no_spatial` (or `full`)."""
+    if network.mode is not Mode.FULL:
+        raise ValueError(f"attention ablation needs a network in 'full' mode, got {network.mode.value!r}")
+    refining = network.refining
+    saved = refining.temporal, refining.spatial
+    refining.temporal = mode != Mode.NO_TEMPORAL.value
+    refining.spatial = mode != Mode.NO_SPATIAL.value
+    try:
+        yield
+    finally:
+        refining.temporal, refining.spatial = saved
+
+
+@torch.no_grad()
+def evaluate_sequences(
+    module: L.LightningModule,
+    dataloaders: Iterable[Any] | Any,
+    seq_len: int | None = None,
+    ablation: str | None = None,
+) -> dict[str, float]:
+    """Metrics of `module.predict_sequence` over every sequence of `dataloaders` (one sequence a batch).
+
+    Args:
+        module: a `VOModule`.
+        dataloaders: a loader of whole sequences, or a list of them (`trainer.val_dataloaders`).
+        seq_len: window length of the sliding-window inference (default: the module's `eval_seq_len`).
+        ablation: evaluate a `full` network as "no_temporal" / "no_spatial" (see `callbacks.ablated`).
+    """
+    loaders = dataloaders if isinstance(dataloaders, list | tuple) else [dataloaders]
+    metrics = SequenceMetrics().to(module.device)
+    with ablated(module.network, ablation) if ablation else nullcontext():
+        for index, loader in enumerate(loaders):
+            for batch in loader:
+                batch = module.transfer_batch_to_device(batch, module.device, index)
+                batch = module.on_after_batch_transfer(batch, index)
+                est = module.predict_sequence(batch["images"][0], seq_len)
+                gt, stamps = batch["poses"][0], batch["timestamps"][0]
+                metrics.update(est, gt, stamps, batch["sequence"][0], batch["dataset"][0])
+    return metrics.compute()
