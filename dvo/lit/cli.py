@@ -110,6 +110,7 @@ def _plain(cfg: Namespace) -> dict[str, Any]:
 def lightning_main(argv: list[str]) -> int:
     """Entry point of the Lightning subcommands; `argv` starts with the subcommand."""
     warnings.filterwarnings("ignore", message="LightningCLI's args parameter is intended")
+    warnings.filterwarnings("ignore", message="You have overridden `on_after_batch_transfer`")
     DvoCLI(
         model_class=None,
         datamodule_class=None,

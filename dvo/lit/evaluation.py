@@ -53,12 +53,12 @@ class SequenceMetrics(nn.Module):
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", message=".*was called before the ``update`` method.*")
             kitti, rpe, ate = self.kitti.compute(), self.rpe.compute(), self.ate.compute()
-        if kitti["n_segments"] > 0:
+        if kitti["per_sequence"]:  # KITTI-like sequences seen (t_rel is nan when none is 100 m long)
             out.update(t_rel=kitti["t_rel"], r_rel=kitti["r_rel"])
             out.update(t_rel_avg=kitti["average"]["t_rel"], r_rel_avg=kitti["average"]["r_rel"])
             for name, values in kitti["per_sequence"].items():
                 out[f"t_rel/{name}"], out[f"r_rel/{name}"] = values["t_rel"], values["r_rel"]
-        if rpe["n_pairs"] > 0:
+        if rpe["per_sequence"]:
             out.update(rpe_trans=rpe["rpe_trans"], rpe_rot=rpe["rpe_rot"])
             for name, values in rpe["per_sequence"].items():
                 out[f"rpe_trans/{name}"], out[f"rpe_rot/{name}"] = values["rpe_trans"], values["rpe_rot"]

@@ -24,6 +24,7 @@ from dvo.model.streaming import StreamingVO
 
 # The paper's rotation weight k of L_local and L_global per dataset (Section 4.1).
 PAPER_ROTATION_WEIGHT = {"kitti": 100.0, "tum": 1.0}
+_STEP_SEED_STRIDE = 1_000_003  # augmentation seed of a step: seed * stride + step
 
 
 class NonFiniteLossError(RuntimeError):
@@ -72,8 +73,14 @@ class VOModule(L.LightningModule):
 
     # ----------------------------------------------------------------------------------- data
     def on_after_batch_transfer(self, batch: dict[str, Any], dataloader_idx: int) -> dict[str, Any]:
-        training = self.trainer is not None and self.trainer.training
-        return self.augmentation(batch, train=training)
+        """Augment training batches; the random draws depend only on (seed, step), so a resumed run
+        augments exactly as an uninterrupted one."""
+        if self._trainer is None or not self.trainer.training:
+            return self.augmentation(batch, train=False)
+        devices = [self.device] if self.device.type == "cuda" else []
+        with torch.random.fork_rng(devices=devices):
+            torch.manual_seed(torch.initial_seed() * _STEP_SEED_STRIDE + self.global_step)
+            return self.augmentation(batch, train=True)
 
     def _k(self, datasets: list[str]) -> torch.Tensor:
         """(B,) rotation weight of each sample from its dataset name."""

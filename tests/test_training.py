@@ -1,0 +1,114 @@
+"""The training platform through its real entry point (`dvo.cli.main`), on CPU, tiny configs."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+import torch
+
+from dvo.cli import main
+
+
+def _runs(args: list[str]) -> Path:
+    return Path(args[args.index("--runs_dir") + 1])
+
+
+def _weights(path: Path) -> dict[str, torch.Tensor]:
+    return torch.load(path, map_location="cpu", weights_only=False)["state_dict"]
+
+
+def test_fit_writes_a_complete_run_directory(tiny_fit_args):
+    assert main(["fit", *tiny_fit_args, "--name", "fit"]) == 0
+    run = _runs(tiny_fit_args) / "fit"
+    for name in ("config.yaml", "checkpoints/last.ckpt", "checkpoints/best.ckpt", "csv/metrics.csv", "results.json"):
+        assert (run / name).is_file(), name
+    results = json.loads((run / "results.json").read_text())
+    assert results["fit"]["status"] == "finished" and results["fit"]["global_step"] == 6
+    assert {"val/t_rel", "val/r_rel", "val/ate"} <= set(results["fit"]["val"])
+    rows = list(csv.DictReader((run / "csv" / "metrics.csv").open()))
+    assert any(r.get("train/loss") for r in rows) and any(r.get("val/ate") for r in rows)
+    assert torch.load(run / "checkpoints" / "last.ckpt", weights_only=False)["global_step"] == 6
+
+
+def test_run_name_is_deterministic_and_relaunch_resumes(tiny_fit_args, capsys):
+    assert main(["fit", *tiny_fit_args]) == 0
+    (run,) = (_runs(tiny_fit_args)).iterdir()
+    assert run.name.startswith("demo-")
+    assert main(["fit", *tiny_fit_args]) == 0  # finished: resumes at step 6 and stops at once
+    assert f"resuming {run.name}" in capsys.readouterr().err
+    assert torch.load(run / "checkpoints" / "last.ckpt", weights_only=False)["global_step"] == 6
+
+
+class Crash(RuntimeError):
+    """Stands for a process killed in the middle of training."""
+
+
+def test_resume_mid_epoch_gives_identical_weights(tiny_fit_args, monkeypatch):
+    """Train 8 steps straight; or crash at step 6 (last.ckpt from step 4), relaunch, finish: same weights."""
+    from dvo.lit.vo_module import VOModule
+
+    common = [*tiny_fit_args, "--trainer.max_steps", "8", "--save_every_n_steps", "4"]
+    assert main(["fit", *common, "--name", "straight"]) == 0
+    real_step = VOModule.training_step
+
+    def crashing(self, batch, batch_idx):
+        if self.global_step == 6:
+            raise Crash("killed")
+        return real_step(self, batch, batch_idx)
+
+    monkeypatch.setattr(VOModule, "training_step", crashing)
+    with pytest.raises(Crash):
+        main(["fit", *common, "--name", "halted"])
+    last = _runs(tiny_fit_args) / "halted" / "checkpoints" / "last.ckpt"
+    assert torch.load(last, weights_only=False)["global_step"] == 4
+    monkeypatch.setattr(VOModule, "training_step", real_step)
+    assert main(["fit", *common, "--name", "halted"]) == 0
+    a = _weights(_runs(tiny_fit_args) / "straight" / "checkpoints" / "last.ckpt")
+    b = _weights(last)
+    assert a.keys() == b.keys()
+    for key in a:
+        torch.testing.assert_close(a[key], b[key], rtol=0, atol=0, msg=key)
+
+
+def test_nan_loss_stops_with_the_step_and_keeps_the_last_good_checkpoint(tiny_fit_args, monkeypatch):
+    from dvo.lit import vo_module
+
+    assert main(["fit", *tiny_fit_args, "--name", "nan", "--trainer.max_steps", "3"]) == 0
+    last = _runs(tiny_fit_args) / "nan" / "checkpoints" / "last.ckpt"
+    good = _weights(last)
+    real = vo_module.vo_loss
+
+    def poisoned(*args, **kwargs):
+        losses = real(*args, **kwargs)
+        return {**losses, "total": losses["total"] * float("nan")}
+
+    monkeypatch.setattr(vo_module, "vo_loss", poisoned)
+    with pytest.raises(vo_module.NonFiniteLossError, match="at step 3"):
+        main(["fit", *tiny_fit_args, "--name", "nan", "--trainer.max_steps", "6"])
+    after = _weights(last)
+    assert all(torch.equal(good[k], after[k]) for k in good)
+
+
+def test_wrong_option_gets_a_clear_message(tiny_fit_args, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["fit", *tiny_fit_args, "--model.init_args.network.init_args.widht", "1"])
+    assert exit_info.value.code != 0
+    assert "widht" in capsys.readouterr().err
+
+
+def test_print_config_shows_the_resolved_preset(tiny_fit_args, capsys):
+    with pytest.raises(SystemExit):
+        main(["fit", *tiny_fit_args, "--print_config"])
+    out = capsys.readouterr().out
+    assert "dvo.model.network.AdaptiveMemoryVO" in out and "seq_len: 5" in out
+
+
+def test_test_subcommand_writes_test_metrics(tiny_fit_args):
+    assert main(["fit", *tiny_fit_args, "--name", "t"]) == 0
+    assert main(["test", *tiny_fit_args, "--name", "t", "--ckpt_path", "last"]) == 0
+    results = json.loads((_runs(tiny_fit_args) / "t" / "results.json").read_text())
+    assert {"test/t_rel", "test/r_rel", "test/ate"} <= set(results["test"])
+    assert any(k.startswith("test/t_rel/") for k in results["test"])
