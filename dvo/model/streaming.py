@@ -12,17 +12,20 @@ Refining step; smaller strides give each window more overlap with the previous o
 per frame (s = 1 emits one pose per frame, with a fresh window for each). However windows overlap, each
 pair is encoded once: the encoder features X_t of the last T-1 pairs live in a ring buffer.
 `flush()` ends the stream: frames after the last full window get a final window over the last T frames
-(all of them if fewer), anchored the same way.
+(all of them if fewer), anchored the same way. `on_window(start, new, out)`, when given, sees each window's
+`VOOutput` (attention, memory slots) with its first frame and the frames it emits.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 import torch
 
 from dvo.errors import ConfigError
-from dvo.model.network import AdaptiveMemoryVO
+from dvo.model.network import AdaptiveMemoryVO, VOOutput
+
+WindowHook = Callable[[int, range, VOOutput], None]  # (first frame a, frames emitted, the window's output)
 
 
 class StreamingVO:
@@ -32,13 +35,17 @@ class StreamingVO:
         model: the network (run in eval mode, without gradients; the selection uses its predictions).
         window: T, frames per window (>= 2).
         stride: s in 1 .. T-1, frames between window starts; None gives T-1.
+        on_window: called after each window with its first frame a, the range of frames it emits and its
+            `VOOutput` (batch of one; step t-1 of the window is frame a + t).
     """
 
-    def __init__(self, model: AdaptiveMemoryVO, window: int = 11, stride: int | None = None) -> None:
+    def __init__(self, model: AdaptiveMemoryVO, window: int = 11, stride: int | None = None,
+                 on_window: WindowHook | None = None) -> None:
         stride = window - 1 if stride is None else stride
         if window < 2 or not 1 <= stride <= window - 1:
             raise ConfigError(f"need window >= 2 and 1 <= stride <= window - 1, got {window}, {stride}")
         self.model, self.window, self.stride = model.eval(), window, stride
+        self.on_window = on_window
         self.reset()
 
     def reset(self) -> None:
@@ -107,5 +114,7 @@ class StreamingVO:
         new = torch.arange(self._emitted, a + length)
         T_w = (T_w_a @ out.abs_poses[0, new - a]).cpu()
         self._T_w[new % self.window] = T_w
+        if self.on_window is not None:
+            self.on_window(a, range(self._emitted, a + length), out)
         self._emitted = a + length
         return T_w

@@ -1,0 +1,214 @@
+"""`dvo predict-seq`: trajectories of whole sequences from a checkpoint, in constant memory.
+
+    dvo predict-seq --ckpt runs/x/checkpoints/last.ckpt --dataset kitti|tum --root ROOT --sequences 06 ...
+                    --out DIR [--camera image_0] [--size HxW] [--seq-len 11] [--format kitti|tum]
+                    [--chunk 100] [--device cpu] [--save-attention]
+
+The network is rebuilt from the run's `config.yaml` beside `checkpoints/` (or `--config`), its weights
+loaded from the checkpoint (`weights_only=True`). Frames are read in chunks of `--chunk` from the sequence
+(`SequenceReader.frames`) and streamed through `StreamingVO`, so memory stays flat however long the
+sequence; sequences without ground truth (KITTI 11-21) work alike. Per sequence `--out` gets `<seq>.txt`
+(KITTI: one pose per frame; TUM: the frames' timestamps), `<seq>.json` (frames, seconds, frames/s, resident
+memory every `RSS_EVERY` frames) and with `--save-attention` `<seq>_attention.npz` (`dvo.attention`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import lightning as L
+import torch
+import yaml
+from jsonargparse import ArgumentParser
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColumn, Task, TextColumn, TimeElapsedColumn
+from rich.text import Text
+
+from dvo.attention import AttentionRecorder
+from dvo.baseline import read
+from dvo.data import kitti
+from dvo.data.images import parse_size
+from dvo.data.sequence import SequenceReader
+from dvo.errors import ConfigError, DataError
+from dvo.lit.prediction import FORMATS, file_format, write_trajectory
+from dvo.lit.vo_module import VOModule
+from dvo.model.streaming import StreamingVO
+from dvo.trajectory import Trajectory
+
+CHUNK = 100  # frames read at a time
+RSS_EVERY = 500  # frames between resident-memory samples in <seq>.json
+CONFIG_NAME = "config.yaml"  # written by `dvo fit` into the run directory
+PIXEL_MAX = 255.0
+
+
+def run_config(ckpt: Path, config: Path | None = None) -> dict[str, Any]:
+    """The run configuration of a checkpoint: `config`, else `<run>/config.yaml` of `<run>/checkpoints/x.ckpt`."""
+    path = config or ckpt.parent.parent / CONFIG_NAME
+    if not path.is_file():
+        raise DataError(f"{path}: the run configuration of {ckpt} is missing (pass --config)")
+    raw = yaml.safe_load(path.read_text()) or {}
+    if "model" not in raw:
+        raise DataError(f"{path}: no `model` section, not a `dvo fit` configuration")
+    return raw
+
+
+def instantiate(raw: dict[str, Any], key: str, base: type) -> Any:
+    """Build the `key` section (`class_path` / `init_args`, nested) of a run configuration."""
+    parser = ArgumentParser(exit_on_error=False)
+    parser.add_subclass_arguments(base, key, required=True)
+    return getattr(parser.instantiate(parser.parse_object({key: raw[key]})), key)
+
+
+def load_module(ckpt: str | Path, config: Path | None = None, device: str = "cpu") -> VOModule:
+    """The `VOModule` of a checkpoint of `dvo fit`, in eval mode on `device`.
+
+    `VOModule.load_from_checkpoint` cannot rebuild it alone: the injected network is not among the saved
+    hyperparameters, so the module is built from the run configuration and the weights loaded into it.
+    """
+    ckpt = Path(ckpt)
+    if not ckpt.is_file():
+        raise DataError(f"{ckpt}: checkpoint not found")
+    module = instantiate(run_config(ckpt, config), "model", L.LightningModule)
+    state = torch.load(ckpt, map_location="cpu", weights_only=True)
+    if "state_dict" not in state:
+        raise DataError(f"{ckpt}: not a Lightning checkpoint (no state_dict)")
+    module.load_state_dict(state["state_dict"])
+    return module.to(device).eval()
+
+
+def trained_size(raw: dict[str, Any]) -> tuple[int, int] | None:
+    """(H, W) of the frames the run trained on, from its data section, or None."""
+    size = (raw.get("data") or {}).get("init_args", {}).get("image_size")
+    return tuple(size) if size else None
+
+
+def rss_mb() -> float:
+    """Resident memory of this process in MiB (Linux: now, from /proc; elsewhere: the peak)."""
+    statm = Path("/proc/self/statm")
+    if statm.is_file():
+        return int(statm.read_text().split()[1]) * resource.getpagesize() / 2**20
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10
+
+
+class FramesPerSecond(ProgressColumn):
+    """The task's speed in frames per second."""
+
+    def render(self, task: Task) -> Text:
+        return Text("" if task.speed is None else f"{task.speed:.1f} frames/s", style="progress.data.speed")
+
+
+def progress_bar() -> Progress:
+    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), FramesPerSecond(),
+                    TimeElapsedColumn(), TextColumn("{task.fields[rss]}"), transient=False)
+
+
+@dataclass
+class Prediction:
+    """The trajectory of one sequence and how it was computed.
+
+    Attributes:
+        trajectory: N poses (frame 0 the origin) with the frames' timestamps.
+        seconds: wall time of the prediction (reading frames included).
+        rss_mb: frames done -> resident memory (MiB) sampled every `RSS_EVERY` frames.
+        attention: the per-frame attention when recorded, else None.
+    """
+
+    trajectory: Trajectory
+    seconds: float
+    rss_mb: dict[int, float] = field(default_factory=dict)
+    attention: AttentionRecorder | None = None
+
+    def summary(self, name: str) -> dict[str, Any]:
+        frames = len(self.trajectory)
+        return {"sequence": name, "frames": frames, "seconds": self.seconds, "fps": frames / self.seconds,
+                "rss_mb": {str(k): v for k, v in self.rss_mb.items()}}
+
+
+def predict_reader(module: VOModule, reader: SequenceReader, seq_len: int | None = None, chunk: int = CHUNK,
+                   attention: bool = False, progress: Progress | None = None) -> Prediction:
+    """Stream a whole sequence through the network, `chunk` frames at a time.
+
+    Args:
+        module: the trained module (its network and `eval_seq_len`).
+        reader: the sequence at the size to predict at.
+        seq_len: window length T (default `module.hparams.eval_seq_len`).
+        chunk: frames decoded at a time.
+        attention: also record the attention of every frame.
+        progress: a rich progress display to report to.
+    """
+    n = len(reader)
+    recorder = AttentionRecorder(n) if attention else None
+    stream = StreamingVO(module.network, window=seq_len or module.hparams.eval_seq_len, on_window=recorder)
+    device = next(module.network.parameters()).device
+    task = progress.add_task(reader.name, total=n, rss="") if progress is not None else None
+    poses, samples = [], {}
+    start = time.perf_counter()
+    for a in range(0, n, chunk):
+        frames = reader.frames(range(a, min(a + chunk, n))).to(device).float() / PIXEL_MAX
+        poses += [p for p in map(stream.push, frames) if p is not None]
+        done = a + len(frames)
+        if done // RSS_EVERY > a // RSS_EVERY:
+            samples[done] = rss_mb()
+        if progress is not None:
+            progress.update(task, completed=done, rss=f"{rss_mb():.0f} MiB")
+    tail = stream.flush()
+    poses += [] if tail is None else [tail]
+    T_w = torch.cat(poses).double()
+    if len(T_w) != n:
+        raise DataError(f"sequence {reader.name}: {len(T_w)} poses for {n} frames")
+    return Prediction(Trajectory(T_w, reader.timestamps.double()), time.perf_counter() - start, samples, recorder)
+
+
+def write_prediction(out: Path, name: str, prediction: Prediction, fmt: str) -> Path:
+    """`out/<name>.txt`, `out/<name>.json` and, with attention, `out/<name>_attention.npz`; returns the .txt."""
+    path = write_trajectory(out / f"{name}.txt", prediction.trajectory, fmt)
+    (out / f"{name}.json").write_text(json.dumps(prediction.summary(name), indent=2) + "\n")
+    if prediction.attention is not None:
+        prediction.attention.record.save(out / f"{name}_attention.npz")
+    return path
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="dvo predict-seq", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--ckpt", type=Path, required=True, help="checkpoint of `dvo fit` (last.ckpt, best.ckpt)")
+    parser.add_argument("--config", type=Path, help="run configuration (default: <run>/config.yaml)")
+    parser.add_argument("--dataset", choices=("kitti", "tum"), required=True)
+    parser.add_argument("--root", type=Path, required=True,
+                        help="KITTI odometry root (sequences/, poses/) or folder of TUM rgbd_dataset_* folders")
+    parser.add_argument("--sequences", nargs="+", required=True, help="KITTI ids (06) or TUM folder names")
+    parser.add_argument("--out", type=Path, required=True, help="folder of the output files")
+    parser.add_argument("--camera", default="image_2", choices=kitti.CAMERAS, help="KITTI camera folder")
+    parser.add_argument("--size", type=parse_size, help="HxW to predict at (default: the run's training size)")
+    parser.add_argument("--seq-len", type=int, help="window length T (default: the module's eval_seq_len)")
+    parser.add_argument("--format", choices=FORMATS, default="auto", help="file format (auto: the dataset's)")
+    parser.add_argument("--chunk", type=int, default=CHUNK, help="frames read at a time")
+    parser.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
+    parser.add_argument("--save-attention", action="store_true", help="write <seq>_attention.npz")
+    return parser
+
+
+def main(argv: list[str]) -> int:
+    args = _parser().parse_args(argv)
+    if args.chunk < 1:
+        raise ConfigError(f"--chunk must be positive, got {args.chunk}")
+    raw = run_config(args.ckpt, args.config)
+    module = load_module(args.ckpt, args.config, args.device)
+    size = args.size or trained_size(raw)
+    with progress_bar() as progress:
+        for name in args.sequences:
+            reader = SequenceReader(read(args.dataset, args.root, name, args.camera), size)
+            prediction = predict_reader(module, reader, args.seq_len, args.chunk, args.save_attention, progress)
+            path = write_prediction(args.out, name, prediction, file_format(args.format, args.dataset))
+            progress.console.print(f"{name}: {len(reader)} poses -> {path} "
+                                   f"({len(reader) / prediction.seconds:.1f} frames/s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
