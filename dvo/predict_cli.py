@@ -70,11 +70,15 @@ def load_module(ckpt: str | Path, config: Path | None = None, device: str = "cpu
 
     `VOModule.load_from_checkpoint` cannot rebuild it alone: the injected network is not among the saved
     hyperparameters, so the module is built from the run configuration and the weights loaded into it.
+    An `eval_seq_len` left to the datamodule becomes the run's training window length, as in `dvo fit`.
     """
     ckpt = Path(ckpt)
     if not ckpt.is_file():
         raise DataError(f"{ckpt}: checkpoint not found")
-    module = instantiate(run_config(ckpt, config), "model", L.LightningModule)
+    raw = run_config(ckpt, config)
+    module = instantiate(raw, "model", L.LightningModule)
+    if module.hparams.get("eval_seq_len") is None:
+        module.hparams.eval_seq_len = (raw.get("data") or {}).get("init_args", {}).get("seq_len")
     state = torch.load(ckpt, map_location="cpu", weights_only=True)
     if "state_dict" not in state:
         raise DataError(f"{ckpt}: not a Lightning checkpoint (no state_dict)")
@@ -144,7 +148,7 @@ def predict_reader(module: VOModule, reader: SequenceReader, seq_len: int | None
     """
     n = len(reader)
     recorder = AttentionRecorder(n) if attention else None
-    stream = StreamingVO(module.network, window=seq_len or module.hparams.eval_seq_len, on_window=recorder)
+    stream = StreamingVO(module.network, window=seq_len or module.eval_seq_len, on_window=recorder)
     device = next(module.network.parameters()).device
     task = progress.add_task(reader.name, total=n, rss="") if progress is not None else None
     poses, samples = [], {}

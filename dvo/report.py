@@ -1,0 +1,348 @@
+"""`dvo report`: the paper's tables and plots from run directories and sweeps.
+
+    dvo report RUN_OR_SWEEP_DIR ... --out DIR [--baseline DIR] [--baseline-label NAME] [--attention]
+
+Inputs are run directories (`runs/<name>/` with `results.json`) or sweep outputs (`runs/<sweep>/summary.csv`,
+whose cells are run directories beside it). Each run or cell is a *method*; `--baseline` adds the outputs of
+`dvo baseline --out DIR` (`<seq>.txt`, `<seq>.json`) as one more, shown as `X` where it lost track.
+
+Written to `--out` (Markdown tables in `report.md`, each also as CSV):
+* `kitti.csv`: t_rel (%) and r_rel (deg/100 m) per KITTI-like sequence and their Avg (mean of sequences),
+  as the paper's KITTI tables;
+* `tum.csv`: translational RPE per TUM-like sequence and Avg, as the paper's TUM table;
+* `sweep-<name>.csv` for each sweep: rows = cells (grid values), columns = sequences + Avg of the main
+  metric (t_rel or RPE): the ablation and sequence-length tables;
+* `trajectory-<seq>.png` (ground truth and every method), `drift_vs_length.png`, `drift_vs_speed.png`
+  (KITTI-like sequences, pooled, every method on one figure); with `--attention`, each run's
+  `attention-<run>-{temporal,channel,salience}.png` on its first test sequence.
+
+Metrics are the test values of `results.json` (else the last validation). Trajectories are the run's
+`predictions/<seq>.txt`; a run without them gets them predicted from its `last.ckpt` on the test split of
+its `config.yaml` (paths in it are relative to the directory `dvo fit` ran in, so run the report there).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import lightning as L
+from matplotlib.figure import Figure
+
+from dvo import attention, plots
+from dvo.data.sequence import SequenceReader
+from dvo.errors import DataError
+from dvo.evaluate import POOLED_LABEL, evaluate_kitti_sequences
+from dvo.geometry import inverse
+from dvo.lit.prediction import PREDICTIONS_DIR, file_format
+from dvo.lit.run import RunDir
+from dvo.predict_cli import PIXEL_MAX, instantiate, load_module, predict_reader, run_config, write_prediction
+from dvo.trajectory import Trajectory, read_kitti, read_tum
+
+LOST = "X"  # the paper's mark of a method that lost track
+MISSING = "-"
+AVG = "Avg"
+SUMMARY_FILE = "summary.csv"  # written by `dvo sweep`
+MAIN_METRIC = {"kitti": "t_rel", "tum": "rpe_trans"}
+PLANE = {"kitti": "xz", "tum": "xy"}
+COLOURS = plots.plt.get_cmap("tab10").colors
+
+
+@dataclass
+class Method:
+    """One row of the tables.
+
+    Attributes:
+        label: row name.
+        values: metric name -> value (`t_rel/03`, `rpe_trans/<seq>`, ...), split prefix removed.
+        run: its run directory (None for the baseline).
+        trajectories: folder of its `<seq>.txt` predictions.
+        lost: sequences where it lost track (printed `X`).
+        sweep: name of the sweep it is a cell of, and its grid values.
+    """
+
+    label: str
+    values: dict[str, float]
+    run: RunDir | None
+    trajectories: Path
+    lost: set[str] = field(default_factory=set)
+    sweep: str | None = None
+    grid: dict[str, str] = field(default_factory=dict)
+
+
+def run_values(run: RunDir) -> dict[str, float]:
+    """Test metrics of `results.json` (else the last validation's), without the `test/` or `val/` prefix."""
+    if not run.results.is_file():
+        raise DataError(f"{run.results}: the run has no results (did `dvo fit` / `dvo test` finish?)")
+    results = json.loads(run.results.read_text())
+    split, values = ("test", results["test"]) if "test" in results else ("val", results.get("fit", {}).get("val", {}))
+    return {k.removeprefix(f"{split}/"): float(v) for k, v in values.items()}
+
+
+def run_method(root: Path, label: str | None = None, sweep: str | None = None,
+               grid: dict[str, str] | None = None) -> Method:
+    run = RunDir(root)
+    return Method(label or run.name, run_values(run), run, root / PREDICTIONS_DIR, sweep=sweep, grid=grid or {})
+
+
+def sweep_methods(folder: Path) -> list[Method]:
+    """The cells of a sweep output folder (`summary.csv`; cells are the run directories beside the folder)."""
+    with (folder / SUMMARY_FILE).open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows or "run" not in rows[0]:
+        raise DataError(f"{folder / SUMMARY_FILE}: no cells (expected the `run` column of `dvo sweep`)")
+    grid_keys = list(rows[0])[: list(rows[0]).index("run")]
+    return [run_method(folder.parent / row["run"], row["run"].removeprefix(f"{folder.name}-"), folder.name,
+                       {k: row[k] for k in grid_keys}) for row in rows]
+
+
+def baseline_method(folder: Path, label: str) -> Method:
+    """The outputs of `dvo baseline --out folder` as a method."""
+    records = sorted(folder.glob("*.json"))
+    if not records:
+        raise DataError(f"{folder}: no <seq>.json of `dvo baseline`")
+    values, lost = {}, set()
+    for path in records:
+        record = json.loads(path.read_text())
+        name = record["sequence"]
+        for metric in ("t_rel", "r_rel", "rpe_trans", "rpe_rot", "ate"):
+            value = record["metrics"].get(metric)
+            if value is not None:
+                values[f"{metric}/{name}"] = float(value)
+        if record["lost_track"]:
+            lost.add(name)
+    return Method(label, values, None, folder, lost)
+
+
+def collect(paths: list[Path]) -> list[Method]:
+    methods = []
+    for path in paths:
+        if (path / SUMMARY_FILE).is_file():
+            methods += sweep_methods(path)
+        elif (path / "results.json").is_file():
+            methods.append(run_method(path))
+        else:
+            raise DataError(f"{path}: neither a run directory (results.json) nor a sweep output ({SUMMARY_FILE})")
+    return methods
+
+
+# ------------------------------------------------------------------------------------------------ tables
+def sequences_of(methods: list[Method], metric: str) -> list[str]:
+    return sorted({k.split("/", 1)[1] for m in methods for k in m.values if k.startswith(f"{metric}/")})
+
+
+def cell(method: Method, metric: str, sequence: str) -> str | float:
+    if sequence in method.lost:
+        return LOST
+    value = method.values.get(f"{metric}/{sequence}", math.nan)
+    return MISSING if math.isnan(value) else value
+
+
+def average(method: Method, metric: str, sequences: list[str]) -> str | float:
+    """Mean over the sequences the method tracked (the paper's Avg row); `X` if it tracked none."""
+    values = [c for c in (cell(method, metric, s) for s in sequences) if isinstance(c, float)]
+    if not values:
+        return LOST if method.lost else MISSING
+    return sum(values) / len(values)
+
+
+@dataclass
+class Table:
+    """A titled table: `rows` of column -> value (floats printed with 3 decimals)."""
+
+    name: str
+    title: str
+    rows: list[dict[str, Any]]
+
+    def markdown(self) -> str:
+        columns = list(self.rows[0])
+        lines = [f"## {self.title}", "", "| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+        lines += ["| " + " | ".join(_fmt(r[c]) for c in columns) + " |" for r in self.rows]
+        return "\n".join(lines) + "\n"
+
+    def write_csv(self, folder: Path) -> Path:
+        path = folder / f"{self.name}.csv"
+        with path.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=list(self.rows[0]))
+            writer.writeheader()
+            writer.writerows(self.rows)
+        return path
+
+
+def _fmt(value: Any) -> str:
+    return f"{value:.3f}" if isinstance(value, float) else str(value)
+
+
+def kitti_table(methods: list[Method]) -> Table | None:
+    sequences = sequences_of(methods, "t_rel")
+    if not sequences:
+        return None
+    rows = []
+    for m in methods:
+        row: dict[str, Any] = {"Method": m.label}
+        for name in [*sequences, AVG]:
+            for metric in ("t_rel", "r_rel"):
+                row[f"{name} {metric}"] = average(m, metric, sequences) if name == AVG else cell(m, metric, name)
+        rows.append(row)
+    return Table("kitti", "KITTI: t_rel (%) and r_rel (deg/100 m) per sequence", rows)
+
+
+def tum_table(methods: list[Method]) -> Table | None:
+    sequences = sequences_of(methods, "rpe_trans")
+    if not sequences:
+        return None
+    rows = [{"Method": m.label, **{s: cell(m, "rpe_trans", s) for s in sequences},
+             AVG: average(m, "rpe_trans", sequences)} for m in methods]
+    return Table("tum", "TUM RGB-D: translational RPE (m/s) per sequence", rows)
+
+
+def sweep_tables(methods: list[Method]) -> list[Table]:
+    """One table per sweep: its cells against the sequences of the main metric, with the Avg."""
+    tables = []
+    for sweep in dict.fromkeys(m.sweep for m in methods if m.sweep):
+        cells = [m for m in methods if m.sweep == sweep]
+        for dataset, metric in MAIN_METRIC.items():
+            sequences = sequences_of(cells, metric)
+            if not sequences:
+                continue
+            rows = [{**m.grid, "run": m.label, **{s: cell(m, metric, s) for s in sequences},
+                     AVG: average(m, metric, sequences)} for m in cells]
+            suffix = "" if dataset == "kitti" else "-tum"
+            tables.append(Table(f"sweep-{sweep}{suffix}", f"Sweep {sweep}: {metric} per sequence", rows))
+    return tables
+
+
+# ------------------------------------------------------------------------------------------------- plots
+def relative_to_first(trajectory: Trajectory) -> Trajectory:
+    """The trajectory expressed in the frame of its first pose (the origin of the predictions)."""
+    return Trajectory(inverse(trajectory.poses[0]) @ trajectory.poses, trajectory.timestamps)
+
+
+def split_readers(run: RunDir) -> list[SequenceReader]:
+    """The test sequences of a run, from the datamodule of its `config.yaml`."""
+    raw = run_config(run.last_checkpoint)
+    return instantiate(raw, "data", L.LightningDataModule).sequences("test")
+
+
+def ensure_predictions(method: Method, readers: list[SequenceReader]) -> None:
+    """Predict the run's test sequences from its last.ckpt where `predictions/<seq>.txt` is missing."""
+    missing = [r for r in readers if not (method.trajectories / f"{r.name}.txt").is_file()]
+    if not missing:
+        return
+    module = load_module(method.run.last_checkpoint)
+    for reader in missing:
+        prediction = predict_reader(module, reader)
+        write_prediction(method.trajectories, reader.name, prediction, file_format("auto", reader.dataset))
+
+
+def write_attention(method: Method, reader: SequenceReader, folder: Path) -> dict[str, Path]:
+    """The attention pictures of a run on `reader` (temporal, channel, salience of the first window)."""
+    module = load_module(method.run.last_checkpoint)
+    prediction = predict_reader(module, reader, attention=True)
+    T = module.eval_seq_len
+    window = reader.frames(range(min(T, len(reader)))).float() / PIXEL_MAX
+    return attention.write_pictures(folder, prediction.attention.record, module.network, window,
+                                    prefix=f"attention-{method.label}-")
+
+
+def read_estimate(method: Method, reader: SequenceReader) -> Trajectory | None:
+    """The method's trajectory of the sequence relative to its first frame, None if it has none."""
+    path = method.trajectories / f"{reader.name}.txt"
+    if not path.is_file():
+        return None
+    estimate = read_kitti(path) if file_format("auto", reader.dataset) == "kitti" else read_tum(path)
+    if len(estimate) != len(reader):
+        raise DataError(f"{path}: {len(estimate)} poses for the {len(reader)} frames of sequence {reader.name}")
+    return relative_to_first(estimate)
+
+
+def overlay(figures: dict[str, Figure], line: int) -> Figure:
+    """The first figure with line number `line` of each axis of the other figures added, labelled by key."""
+    labels = list(figures)
+    base = figures[labels[0]]
+    for i, label in enumerate(labels):
+        for ax, other in zip(base.axes, figures[label].axes, strict=True):
+            source = other.get_lines()[line]
+            target = source if i == 0 else ax.plot(source.get_xdata(), source.get_ydata(), linewidth=1)[0]
+            target.set(label=label, color=COLOURS[i % len(COLOURS)], marker=source.get_marker())
+            ax.legend(loc="best")
+        if i:
+            plots.plt.close(figures[label])
+    return base
+
+
+def trajectory_figure(gt: Trajectory, estimates: dict[str, Trajectory], dataset: str, title: str) -> Figure:
+    figures = {label: plots.top_view(gt.positions, est.positions, PLANE[dataset], title)
+               for label, est in estimates.items()}
+    return overlay(figures, line=1)  # line 0 is the ground truth of each
+
+
+def write_plots(methods: list[Method], readers: list[SequenceReader], folder: Path) -> list[Path]:
+    """Trajectories per sequence and pooled drift against length and speed, every method on each figure."""
+    paths, pairs = [], {m.label: {} for m in methods}
+    for reader in readers:
+        if reader.poses is None:
+            continue
+        gt = relative_to_first(Trajectory(reader.poses, reader.timestamps))
+        estimates = {m.label: est for m in methods if (est := read_estimate(m, reader)) is not None}
+        if not estimates:
+            continue
+        figure = trajectory_figure(gt, estimates, reader.dataset, reader.name)
+        paths.append(plots.save(figure, folder / f"trajectory-{reader.name}.png"))
+        if reader.dataset == "kitti":
+            for label, est in estimates.items():
+                pairs[label][reader.name] = (gt, est)
+    pooled = {label: evaluate_kitti_sequences(p)["pooled"] for label, p in pairs.items() if p}
+    if pooled:
+        title = POOLED_LABEL["kitti"]
+        length = {label: plots.drift_vs_length(p["per_length"], title) for label, p in pooled.items()}
+        speed = {label: plots.drift_vs_speed(p["per_speed"], title) for label, p in pooled.items()}
+        paths.append(plots.save(overlay(length, line=0), folder / "drift_vs_length.png"))
+        paths.append(plots.save(overlay(speed, line=0), folder / "drift_vs_speed.png"))
+    return paths
+
+
+# --------------------------------------------------------------------------------------------------- main
+def build_report(paths: list[Path], out: Path, baseline: Path | None = None, baseline_label: str = "baseline",
+                 with_attention: bool = False) -> Path:
+    """Write every table and plot into `out`; returns `out/report.md`."""
+    methods = collect(paths)
+    if baseline is not None:
+        methods.append(baseline_method(baseline, baseline_label))
+    out.mkdir(parents=True, exist_ok=True)
+    tables = [t for t in (kitti_table(methods), tum_table(methods)) if t is not None] + sweep_tables(methods)
+    runs = [m for m in methods if m.run is not None]
+    readers = split_readers(runs[0].run) if runs else []
+    for method in runs:
+        ensure_predictions(method, readers)
+    pictures = write_plots(methods, readers, out)
+    if with_attention:
+        for method in runs:
+            pictures += list(write_attention(method, readers[0], out).values())
+    lines = ["# dvo report", "", f"Methods: {', '.join(m.label for m in methods)}.", ""]
+    for table in tables:
+        table.write_csv(out)
+        lines += [table.markdown(), f"CSV: [{table.name}.csv]({table.name}.csv)", ""]
+    lines += ["## Plots", ""] + [f"![{p.stem}]({p.name})" for p in pictures]
+    report = out / "report.md"
+    report.write_text("\n".join(lines) + "\n")
+    return report
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="dvo report", description=__doc__.split("\n\n")[0])
+    parser.add_argument("inputs", nargs="+", type=Path, help="run directories and sweep output folders")
+    parser.add_argument("--out", type=Path, required=True, help="folder of the report")
+    parser.add_argument("--baseline", type=Path, help="output folder of `dvo baseline` to include")
+    parser.add_argument("--baseline-label", default="baseline", help="row name of the baseline")
+    parser.add_argument("--attention", action="store_true", help="attention and salience pictures of each run")
+    args = parser.parse_args(argv)
+    report = build_report(args.inputs, args.out, args.baseline, args.baseline_label, args.attention)
+    print(f"dvo report: {report}")
+    return 0
+

@@ -1,0 +1,132 @@
+"""Prediction: the StreamingVO window hook, `dvo predict` with TrajectoryWriter, `dvo.predict_cli` on synthetic
+and real KITTI 06 / TUM fr1/rpy frames, files the metrics read back."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from dvo.attention import AttentionRecord
+from dvo.cli import main as dvo
+from dvo.errors import DataError
+from dvo.evaluate import evaluate_kitti, evaluate_tum
+from dvo.lit.prediction import TrajectoryWriter, file_format
+from dvo.model import AdaptiveMemoryVO, StreamingVO
+from dvo.predict_cli import load_module
+from dvo.predict_cli import main as predict_seq
+from dvo.trajectory import Trajectory, read_kitti, read_tum
+from tests.conftest import DEMO_CONFIG
+
+
+@pytest.fixture(scope="module")
+def run(tiny_synthetic: dict[str, str], tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A run directory of a 3-step demo fit on the tiny synthetic data (width 1/16, windows of 5)."""
+    runs = tmp_path_factory.mktemp("runs")
+    args = ["fit", "--config", str(DEMO_CONFIG), "--name", "tiny", "--runs_dir", str(runs), "--wandb", "false",
+            "--data.init_args.seq_len", "5", "--model.init_args.network.init_args.width", "0.0625",
+            "--trainer.max_steps", "3", "--trainer.val_check_interval", "3", "--trainer.enable_progress_bar", "false",
+            "--trainer.enable_model_summary", "false"]
+    for key, value in tiny_synthetic.items():
+        args += [f"--data.init_args.{key}", value.replace("'", "")]
+    assert dvo(args) == 0
+    return runs / "tiny"
+
+
+def test_window_hook_sees_every_window_once() -> None:
+    torch.manual_seed(0)
+    model = AdaptiveMemoryVO(width=1 / 16, theta_trans=0.0)
+    seen = []
+    stream = StreamingVO(model, window=4, on_window=lambda a, new, out: seen.append((a, new, out.alpha.shape)))
+    poses = stream.run(torch.rand(12, 3, 64, 64))
+    assert len(poses) == 12
+    assert [a for a, _, _ in seen] == [0, 3, 6, 8]  # the last: flush over the last 4 frames
+    assert [f for _, new, _ in seen for f in new] == list(range(12))
+    assert all(shape == (1, 3, 11) for _, _, shape in seen)
+
+
+def test_load_module_rebuilds_the_network_from_the_run_config(run: Path) -> None:
+    module = load_module(run / "checkpoints" / "last.ckpt")
+    state = torch.load(run / "checkpoints" / "last.ckpt", weights_only=True)["state_dict"]
+    torch.testing.assert_close(module.state_dict()["network.encoder.conv1.0.weight"],
+                               state["network.encoder.conv1.0.weight"])
+    assert module.eval_seq_len == 5  # the training windows' length, from config.yaml
+    with pytest.raises(DataError, match="checkpoint not found"):
+        load_module(run / "nothing.ckpt")
+
+
+def test_lightning_predict_writes_one_file_per_sequence(run: Path, tiny_synthetic: dict[str, str],
+                                                         tmp_path: Path) -> None:
+    args = ["predict", "--config", str(run / "config.yaml"), "--ckpt_path", str(run / "checkpoints" / "last.ckpt"),
+            "--trainer.callbacks+=dvo.lit.prediction.TrajectoryWriter", "--trainer.callbacks.out_dir",
+            str(tmp_path), "--trainer.callbacks.format", "tum"]
+    assert dvo(args) == 0
+    files = sorted(tmp_path.glob("*.txt"))
+    assert [f.stem for f in files] == ["02"]  # the held-out sequence of 3
+    trajectory = read_tum(files[0])
+    assert len(trajectory) == int(tiny_synthetic["frames"])
+    torch.testing.assert_close(trajectory.poses[0], torch.eye(4, dtype=torch.float64))
+
+
+def test_trajectory_writer_rejects_unknown_formats() -> None:
+    with pytest.raises(Exception, match="format must be one of"):
+        TrajectoryWriter(format="csv")
+    assert file_format("auto", "tum") == "tum" and file_format("kitti", "tum") == "kitti"
+
+
+def test_predict_seq_on_synthetic_with_attention(run: Path, tiny_synthetic: dict[str, str], tmp_path: Path) -> None:
+    root = next(Path(tiny_synthetic["root"]).glob("kitti-*"))
+    argv = ["--ckpt", str(run / "checkpoints" / "last.ckpt"), "--dataset", "kitti", "--root", str(root),
+            "--sequences", "02", "--out", str(tmp_path), "--chunk", "7", "--save-attention"]
+    assert predict_seq(argv) == 0
+    frames = int(tiny_synthetic["frames"])
+    assert len(read_kitti(tmp_path / "02.txt")) == frames
+    summary = json.loads((tmp_path / "02.json").read_text())
+    assert summary["frames"] == frames and summary["fps"] > 0
+    record = AttentionRecord.load(tmp_path / "02_attention.npz")
+    assert record.alpha.shape == (frames, 11) and record.beta.shape[:2] == (frames, 11)
+    assert np.isnan(record.alpha[0]).all() and np.isfinite(record.alpha[1:]).any(axis=1).all()
+    filled = record.slot_frame[1:] >= 0
+    np.testing.assert_allclose(np.where(filled, record.alpha[1:], 0).sum(1), 1, atol=1e-5)  # a softmax per frame
+
+
+def _kitti_06(shared_data: Path, out: Path, run: Path) -> tuple[Trajectory, Trajectory]:
+    root = shared_data / "kitti" / "dataset"
+    argv = ["--ckpt", str(run / "checkpoints" / "last.ckpt"), "--dataset", "kitti", "--root", str(root),
+            "--sequences", "06", "--camera", "image_0", "--size", "64x192", "--out", str(out)]
+    assert predict_seq(argv) == 0
+    return read_kitti(root / "poses" / "06.txt"), read_kitti(out / "06.txt")
+
+
+def test_real_kitti_06_end_to_end(shared_data: Path, run: Path, tmp_path: Path) -> None:
+    gt, est = _kitti_06(shared_data, tmp_path, run)
+    assert len(est) == len(gt) == 51
+    metrics = evaluate_kitti(gt, est)
+    assert np.isfinite(metrics["ate"])  # 51 frames are shorter than the 100 m segments of t_rel
+
+
+def test_real_kitti_without_ground_truth(shared_data: Path, run: Path, tmp_path: Path) -> None:
+    """A sequence without poses/NN.txt (KITTI 11-21): a tree with only the frames."""
+    root = tmp_path / "kitti"
+    (root / "sequences").mkdir(parents=True)
+    (root / "sequences" / "11").symlink_to(shared_data / "kitti" / "dataset" / "sequences" / "06")
+    argv = ["--ckpt", str(run / "checkpoints" / "last.ckpt"), "--dataset", "kitti", "--root", str(root),
+            "--sequences", "11", "--camera", "image_0", "--out", str(tmp_path / "out")]
+    assert predict_seq(argv) == 0
+    assert len(read_kitti(tmp_path / "out" / "11.txt")) == 51
+
+
+def test_real_tum_rpy_end_to_end(shared_data: Path, run: Path, tmp_path: Path) -> None:
+    from dvo.data.tum import read_sequence
+
+    name = "rgbd_dataset_freiburg1_rpy"
+    argv = ["--ckpt", str(run / "checkpoints" / "last.ckpt"), "--dataset", "tum", "--root",
+            str(shared_data / "tum"), "--sequences", name, "--size", "64x64", "--out", str(tmp_path)]
+    assert predict_seq(argv) == 0
+    est = read_tum(tmp_path / f"{name}.txt")
+    sequence = read_sequence(shared_data / "tum" / name)
+    np.testing.assert_array_equal(est.timestamps.numpy(), sequence.timestamps)  # the frames' own stamps
+    gt = read_tum(shared_data / "tum" / name / "groundtruth.txt")
+    metrics = evaluate_tum(gt, est)
+    assert metrics["n_positions"] == len(sequence) and np.isfinite(metrics["rpe_trans"])
