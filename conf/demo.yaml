@@ -22,7 +22,6 @@ model:
         theta_rot: 0.005
         theta_trans: 0.6
     lr: 5.0e-4
-    eval_seq_len: 11
     augmentation:
       class_path: dvo.data.augment.Augmentation
       init_args:

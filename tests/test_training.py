@@ -42,7 +42,7 @@ def test_run_name_is_deterministic_and_relaunch_resumes(tiny_fit_args, capsys):
     assert torch.load(run / "checkpoints" / "last.ckpt", weights_only=False)["global_step"] == 6
 
 
-class Crash(RuntimeError):
+class CrashError(RuntimeError):
     """Stands for a process killed in the middle of training."""
 
 
@@ -56,11 +56,11 @@ def test_resume_mid_epoch_gives_identical_weights(tiny_fit_args, monkeypatch):
 
     def crashing(self, batch, batch_idx):
         if self.global_step == 6:
-            raise Crash("killed")
+            raise CrashError("killed")
         return real_step(self, batch, batch_idx)
 
     monkeypatch.setattr(VOModule, "training_step", crashing)
-    with pytest.raises(Crash):
+    with pytest.raises(CrashError):
         main(["fit", *common, "--name", "halted"])
     last = _runs(tiny_fit_args) / "halted" / "checkpoints" / "last.ckpt"
     assert torch.load(last, weights_only=False)["global_step"] == 4

@@ -17,13 +17,13 @@ from torch import nn
 from dvo.data.augment import Augmentation
 from dvo.lit.evaluation import SequenceMetrics
 from dvo.lit.optim import OptimConfig
-from dvo.model.encoder import load_flownet_weights
 from dvo.model.losses import vo_loss
 from dvo.model.network import AdaptiveMemoryVO
 from dvo.model.streaming import StreamingVO
 
 # The paper's rotation weight k of L_local and L_global per dataset (Section 4.1).
 PAPER_ROTATION_WEIGHT = {"kitti": 100.0, "tum": 1.0}
+PAPER_SEQ_LEN = 11  # frames per window in the paper's training and testing
 _STEP_SEED_STRIDE = 1_000_003  # augmentation seed of a step: seed * stride + step
 
 
@@ -34,6 +34,9 @@ class NonFiniteLossError(RuntimeError):
 class VOModule(L.LightningModule):
     """Visual odometry training: losses L_local + L_global, Adam, step schedule, trajectory metrics.
 
+    The encoder's FlowNetS weights (FlyingChairs pretraining) are an option of the network:
+    `network.init_args.encoder_weights`.
+
     Args:
         network: the network (injected; `dvo.model.network.AdaptiveMemoryVO`).
         augmentation: device-side augmentation of training batches (also converts uint8 to float).
@@ -43,9 +46,8 @@ class VOModule(L.LightningModule):
         weight_decay: Adam weight decay (paper 4e-4).
         decay_every: steps between learning-rate decays (paper 60,000).
         decay: factor of each decay (paper 0.5).
-        eval_seq_len: window length of the sliding-window evaluation over whole sequences.
-        encoder_weights: FlowNetS weights for the encoder (FlowNetPytorch `.pth.tar` or our own
-            FlyingChairs pretraining checkpoint), loaded once when training starts from scratch.
+        eval_seq_len: window length of the sliding-window evaluation over whole sequences; None takes
+            the training windows' length (`datamodule.seq_len`), else 11.
     """
 
     def __init__(
@@ -58,8 +60,7 @@ class VOModule(L.LightningModule):
         weight_decay: float = 4e-4,
         decay_every: int = 60_000,
         decay: float = 0.5,
-        eval_seq_len: int = 11,
-        encoder_weights: str | None = None,
+        eval_seq_len: int | None = None,
     ) -> None:
         super().__init__()
         self.save_hyperparameters(ignore=["network", "augmentation"])
@@ -68,8 +69,14 @@ class VOModule(L.LightningModule):
         self.rotation_weight = dict(PAPER_ROTATION_WEIGHT if rotation_weight is None else rotation_weight)
         self.optim = OptimConfig(lr, betas, weight_decay, decay_every, decay)
         self.metrics = nn.ModuleDict({split: SequenceMetrics() for split in ("val", "test")})
-        if encoder_weights is not None:
-            load_flownet_weights(self.network.encoder, encoder_weights)
+
+    @property
+    def eval_seq_len(self) -> int:
+        """Window length of the sequence evaluation (see `eval_seq_len` in the class docstring)."""
+        if self.hparams.eval_seq_len is not None:
+            return self.hparams.eval_seq_len
+        datamodule = getattr(self._trainer, "datamodule", None) if self._trainer is not None else None
+        return getattr(datamodule, "seq_len", PAPER_SEQ_LEN)
 
     # ----------------------------------------------------------------------------------- data
     def on_after_batch_transfer(self, batch: dict[str, Any], dataloader_idx: int) -> dict[str, Any]:
@@ -131,7 +138,7 @@ class VOModule(L.LightningModule):
     @torch.no_grad()
     def predict_sequence(self, frames: torch.Tensor, seq_len: int | None = None) -> torch.Tensor:
         """Trajectory of a whole sequence with sliding windows: frames (N,3,H,W) float -> poses (N,4,4)."""
-        stream = StreamingVO(self.network, window=seq_len or self.hparams.eval_seq_len)
+        stream = StreamingVO(self.network, window=seq_len or self.eval_seq_len)
         return stream.run(frames)
 
     def _log_metrics(self, split: str) -> None:

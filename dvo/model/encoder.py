@@ -36,7 +36,7 @@ DOWNSAMPLING = 64  # X_t is H/64 x W/64
 # Keys of a full FlowNetS checkpoint that are not part of the encoder (conv6_1 and the decoder).
 DECODER_PREFIXES = ("conv6_1.", "deconv", "predict_flow", "upsampled_flow")
 # Prefixes that wrap the encoder's keys in checkpoints: DataParallel, LightningModule, our networks.
-WRAPPER_PREFIXES = ("module.", "model.")
+WRAPPER_PREFIXES = ("module.", "model.", "network.")
 ENCODER_PREFIX = "encoder."
 
 

@@ -1,0 +1,72 @@
+"""Attention pictures and salience maps on a freshly initialised tiny network."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from dvo.attention import AttentionRecord, AttentionRecorder, salience, write_pictures
+from dvo.errors import ConfigError, DataError
+from dvo.model import AdaptiveMemoryVO, StreamingVO
+
+T, H, W = 5, 64, 64
+
+
+@pytest.fixture(scope="module")
+def network() -> AdaptiveMemoryVO:
+    torch.manual_seed(0)
+    return AdaptiveMemoryVO(width=1 / 16, memory_size=4, theta_trans=0.0).eval()
+
+
+@pytest.fixture(scope="module")
+def frames() -> torch.Tensor:
+    torch.manual_seed(1)
+    return torch.rand(14, 3, H, W)
+
+
+@pytest.fixture(scope="module")
+def record(network: AdaptiveMemoryVO, frames: torch.Tensor) -> AttentionRecord:
+    recorder = AttentionRecorder(len(frames))
+    StreamingVO(network, window=T, on_window=recorder).run(frames)
+    return recorder.record
+
+
+def test_record_maps_slots_to_sequence_frames(record: AttentionRecord) -> None:
+    assert record.alpha.shape == (14, 4) and record.beta.shape == (14, 4, 64) and record.slot_frame.shape == (14, 4)
+    assert np.isnan(record.alpha[0]).all() and (record.slot_frame[0] == -1).all()
+    # frame 5 is refined by the window over frames 4..8 (stride 4): its slots hold frames of that window
+    held = record.slot_frame[5][record.slot_frame[5] >= 0]
+    assert set(held) <= set(range(5, 9)) and len(held) > 0
+    np.testing.assert_allclose(np.nansum(record.alpha[1:], axis=1), 1, atol=1e-5)
+
+
+def test_record_round_trips_through_npz(record: AttentionRecord, tmp_path: Path) -> None:
+    loaded = AttentionRecord.load(record.save(tmp_path / "a.npz"))
+    np.testing.assert_array_equal(loaded.slot_frame, record.slot_frame)
+    np.testing.assert_array_equal(loaded.beta, record.beta)
+    np.savez(tmp_path / "bad.npz", alpha=record.alpha)
+    with pytest.raises(DataError, match="lacks"):
+        AttentionRecord.load(tmp_path / "bad.npz")
+
+
+def test_tracking_mode_has_no_attention(frames: torch.Tensor) -> None:
+    recorder = AttentionRecorder(len(frames))
+    with pytest.raises(ConfigError, match="tracking"):
+        StreamingVO(AdaptiveMemoryVO(mode="tracking", width=1 / 16), window=T, on_window=recorder).run(frames)
+
+
+def test_salience_reaches_past_and_future_frames(network: AdaptiveMemoryVO, frames: torch.Tensor) -> None:
+    maps = salience(network, frames[:T], step=2)
+    assert maps.shape == (T, H, W) and (maps >= 0).all()
+    # the pose of frame 2 draws on every frame of the window through the memory (the paper's Fig. 7)
+    assert all(float(maps[i].sum()) > 0 for i in range(T))
+    with pytest.raises(ConfigError, match="step"):
+        salience(network, frames[:T], step=T)
+
+
+def test_pictures_are_written(network: AdaptiveMemoryVO, frames: torch.Tensor, record: AttentionRecord,
+                              tmp_path: Path) -> None:
+    paths = write_pictures(tmp_path, record, network, frames[:T], prefix="x-")
+    assert sorted(paths) == ["channel", "salience", "temporal"]
+    assert all(p.is_file() and p.stat().st_size > 1000 and p.name.startswith("x-") for p in paths.values())
