@@ -1,0 +1,97 @@
+"""`dvo report` on a real 2-cell ablation sweep (4 training steps a cell) with the classic baseline."""
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from dvo.baseline import main as baseline
+from dvo.errors import DataError
+from dvo.report import LOST, Method, average, build_report, collect
+from dvo.sweep import main as sweep
+from tests.conftest import DEMO_CONFIG
+
+FRAMES = 150  # > 100 m of car motion: KITTI drift has segments
+
+
+@pytest.fixture(scope="module")
+def swept(tiny_synthetic: dict[str, str], tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """`runs/ablation/` of `dvo sweep` over mode in (full, no_temporal)."""
+    folder = tmp_path_factory.mktemp("sweep")
+    data = {**tiny_synthetic, "frames": str(FRAMES)}
+    args = [arg for key, value in data.items() for arg in (f"--data.init_args.{key}", value.replace("'", ""))]
+    args += ["--data.init_args.seq_len", "5", "--model.init_args.network.init_args.width", "0.0625",
+             "--trainer.max_steps", "4", "--trainer.val_check_interval", "4", "--wandb", "false",
+             "--trainer.enable_progress_bar", "false", "--trainer.enable_model_summary", "false"]
+    spec = {"name": "ablation", "configs": [str(DEMO_CONFIG)], "args": args,
+            "grid": {"model.init_args.network.init_args.mode": ["full", "no_temporal"]},
+            "labels": {"model.init_args.network.init_args.mode": "mode="}, "test": False}
+    (folder / "ablation.yaml").write_text(yaml.safe_dump(spec))
+    assert sweep([str(folder / "ablation.yaml"), "--runs-dir", str(folder / "runs")]) == 0
+    return folder / "runs" / "ablation"
+
+
+@pytest.fixture(scope="module")
+def baseline_dir(tiny_synthetic: dict[str, str], swept: Path) -> Path:
+    root = next(Path(tiny_synthetic["root"]).glob(f"kitti-*-3x{FRAMES}-*"))
+    out = swept.parent / "baseline"
+    assert baseline(["--dataset", "kitti", "--root", str(root), "--sequences", "02", "--out", str(out)]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def report(swept: Path, baseline_dir: Path) -> Path:
+    return build_report([swept], swept.parent / "report", baseline_dir, "VISO-like", with_attention=True)
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.mark.slow
+def test_every_table_is_written(report: Path) -> None:
+    folder = report.parent
+    kitti = _rows(folder / "kitti.csv")
+    assert [r["Method"] for r in kitti] == ["mode=full", "mode=no_temporal", "VISO-like"]
+    assert {"02 t_rel", "02 r_rel", "Avg t_rel", "Avg r_rel"} <= set(kitti[0])
+    assert all(float(r["02 t_rel"]) > 0 for r in kitti[:2])  # the cells' drift (validation: `test: false`)
+    ablation = _rows(folder / "sweep-ablation.csv")
+    assert [r["mode="] for r in ablation] == ["full", "no_temporal"] and {"02", "Avg"} <= set(ablation[0])
+    text = report.read_text()
+    assert "KITTI: t_rel" in text and "Sweep ablation" in text
+
+
+@pytest.mark.slow
+def test_every_plot_is_written(report: Path, swept: Path) -> None:
+    folder = report.parent
+    names = ["trajectory-02", "drift_vs_length", "drift_vs_speed"]
+    names += [f"attention-mode={m}-{p}" for m in ("full", "no_temporal") for p in ("temporal", "channel", "salience")]
+    for name in names:
+        assert (folder / f"{name}.png").stat().st_size > 1000, name
+        assert f"({name}.png)" in report.read_text()
+    # the cells had no predictions: the report made them from last.ckpt, one pose per frame
+    assert len((swept.parent / "ablation-mode=full" / "predictions" / "02.txt").read_text().splitlines()) == FRAMES
+
+
+@pytest.mark.slow
+def test_baseline_lost_track_shows_x(baseline_dir: Path, swept: Path, tmp_path: Path) -> None:
+    record = json.loads((baseline_dir / "02.json").read_text())
+    lost = tmp_path / "lost"
+    lost.mkdir()
+    (lost / "02.json").write_text(json.dumps({**record, "lost_track": True}))
+    build_report([swept], tmp_path / "report", lost, "lost")
+    row = _rows(tmp_path / "report" / "kitti.csv")[-1]
+    assert row["02 t_rel"] == LOST and row["Avg t_rel"] == LOST
+
+
+def test_average_is_the_mean_of_tracked_sequences() -> None:
+    method = Method("m", {"t_rel/00": 1.0, "t_rel/01": 3.0, "t_rel/02": 100.0}, None, Path("."), lost={"02"})
+    assert average(method, "t_rel", ["00", "01", "02"]) == 2.0
+
+
+def test_inputs_must_be_runs_or_sweeps(tmp_path: Path) -> None:
+    with pytest.raises(DataError, match="neither a run directory"):
+        collect([tmp_path])
