@@ -18,6 +18,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("dvo.evaluate", "evaluate an estimated trajectory against ground truth (KITTI / TUM)"),
     "synth": ("dvo.data.synth_cli", "render a synthetic dataset in the KITTI or TUM layout"),
     "data": ("dvo.data.prepare_cli", "`dvo data prepare`: build the frame cache of a dataset"),
+    "predict-seq": ("dvo.predict_cli", "predict whole sequences from a checkpoint, streaming, constant memory"),
     "demo": ("dvo.demo", "the main job: synthesise, train the demo preset, evaluate"),
     "sweep": ("dvo.sweep", "run a grid of runs from conf/sweeps/NAME.yaml"),
     "tune": ("dvo.tune", "hyperparameter search with Optuna"),

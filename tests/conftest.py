@@ -22,14 +22,14 @@ DEMO_CONFIG = Path(__file__).parents[1] / "conf" / "demo.yaml"
 
 @pytest.fixture(scope="session")
 def tiny_synthetic(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
-    """A tiny synthetic KITTI-layout dataset (3 sequences x 64 frames at 32x96), rendered once per session.
+    """A tiny synthetic KITTI-layout dataset (3 sequences x 160 frames at 32x96), rendered once per session.
 
     Returns the data options of `conf/demo.yaml` that point a run at it.
     """
     from dvo.data.datamodules import SyntheticDataModule
 
     root = tmp_path_factory.mktemp("synthetic")
-    options = {"root": str(root), "sequences": 3, "frames": 64, "image_size": [32, 96], "val_count": 1}
+    options = {"root": str(root), "sequences": 3, "frames": 160, "image_size": [32, 96], "val_count": 1}
     SyntheticDataModule(**options, cache_dir=str(root / "cache")).generate()
     return {**{k: str(v) for k, v in options.items()}, "cache_dir": str(root / "cache")}
 

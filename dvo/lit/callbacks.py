@@ -16,18 +16,18 @@ from typing import Any
 import lightning as L
 import torch
 from lightning.pytorch.loggers import WandbLogger
+from lightning.pytorch.trainer.states import TrainerFn
 
 from dvo.lit.evaluation import evaluate_sequences
 from dvo.model.network import Mode
 
 
-def _scalars(metrics: dict[str, Any], prefix: str) -> dict[str, float]:
+def _split_metrics(trainer: L.Trainer, prefix: str) -> dict[str, float]:
+    """The trainer's scalar metrics whose names start with `prefix` (`val/`, `test/`)."""
     out = {}
-    for key, value in metrics.items():
-        if isinstance(value, torch.Tensor) and value.numel() == 1:
-            value = value.item()
-        if isinstance(value, int | float) and not isinstance(value, bool):
-            out[f"{key.removeprefix(prefix)}"] = float(value)
+    for key, value in trainer.callback_metrics.items():
+        if key.startswith(prefix) and isinstance(value, torch.Tensor) and value.numel() == 1:
+            out[key] = value.item()
     return out
 
 
@@ -68,16 +68,16 @@ class ResultsCallback(L.Callback):
 
     def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         finished = not trainer.interrupted and (trainer.max_steps < 0 or trainer.global_step >= trainer.max_steps)
-        metrics = {k: v for k, v in _scalars(trainer.callback_metrics, "").items() if k.startswith("val/")}
-        self._update(
-            trainer,
-            "fit",
-            {"status": "finished" if finished else "stopped", "global_step": trainer.global_step, "val": metrics},
-        )
+        status = "finished" if finished else "stopped"
+        values = {"status": status, "global_step": trainer.global_step, "val": _split_metrics(trainer, "val/")}
+        self._update(trainer, "fit", values)
 
     def on_test_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
-        metrics = {k: v for k, v in _scalars(trainer.callback_metrics, "").items() if k.startswith("test/")}
-        self._update(trainer, "test", metrics)
+        self._update(trainer, "test", _split_metrics(trainer, "test/"))
+
+    def on_validation_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if trainer.state.fn == TrainerFn.VALIDATING:  # `dvo validate`, not the validations during fit
+            self._update(trainer, "validate", _split_metrics(trainer, "val/"))
 
 
 class _SweepCallback(L.Callback):

@@ -101,7 +101,8 @@ class VOModule(L.LightningModule):
         """Losses of a batch of windows: images (B,T,3,H,W) float, poses (B,T,4,4), rel_poses (B,T-1,4,4)."""
         motion = batch["rel_poses"] if self.network.memory_motion == "gt" else None
         out = self.network(batch["images"], motion=motion)
-        return vo_loss(out, batch["rel_poses"], batch["poses"], self._k(batch["dataset"]))
+        with torch.autocast(device_type=self.device.type, enabled=False):  # losses in float32
+            return vo_loss(out, batch["rel_poses"].float(), batch["poses"].float(), self._k(batch["dataset"]))
 
     def training_step(self, batch: dict[str, Any], batch_idx: int) -> torch.Tensor:
         losses = self.model_step(batch)

@@ -71,6 +71,11 @@ class VOOutput:
     slot_frame: torch.Tensor | None = None
 
 
+def _fp32(x: torch.Tensor) -> torch.autocast:
+    """Autocast off: under mixed precision the SE(3) maps still run in float32."""
+    return torch.autocast(device_type=x.device.type, enabled=False)
+
+
 def _choice(enum: type[Enum], value: str, option: str) -> Enum:
     try:
         return enum(value)
@@ -164,10 +169,13 @@ class AdaptiveMemoryVO(nn.Module):
     def forward_features(self, X: torch.Tensor, motion: torch.Tensor | None = None) -> VOOutput:
         """`forward` from encoder features X (B, T-1, C, h, w), as `StreamingVO` calls it."""
         O, rel_vec = self.tracking(X)
-        rel_poses = pose_from_vec(rel_vec)
+        rel_vec = rel_vec.float()
+        with _fp32(X):
+            rel_poses = pose_from_vec(rel_vec)
         if self.mode is Mode.TRACKING:
-            abs_poses = integrate(rel_poses)
-            return VOOutput(rel_vec, rel_poses, vec_from_pose(abs_poses[:, 1:]), abs_poses)
+            with _fp32(X):
+                abs_poses = integrate(rel_poses)
+                return VOOutput(rel_vec, rel_poses, vec_from_pose(abs_poses[:, 1:]), abs_poses)
         if motion is None or self.memory_motion is MemoryMotion.PRED:
             motion = rel_poses.detach()
         elif motion.shape != rel_poses.shape:
@@ -175,6 +183,8 @@ class AdaptiveMemoryVO(nn.Module):
         stored = select(motion, self.theta_rot, self.theta_trans, self.memory_rule)
         memory = remember(O, stored, self.memory_size)
         abs_vec, alpha, beta = self.refining(X, memory, O[:, 0])
+        abs_vec = abs_vec.float()
         identity = torch.eye(4, dtype=abs_vec.dtype, device=abs_vec.device).expand(X.shape[0], 1, 4, 4)
-        abs_poses = torch.cat([identity, pose_from_vec(abs_vec)], 1)
+        with _fp32(X):
+            abs_poses = torch.cat([identity, pose_from_vec(abs_vec)], 1)
         return VOOutput(rel_vec, rel_poses, abs_vec, abs_poses, alpha, beta, stored, memory.frame)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from dvo.model.convlstm import ConvLSTMCell
@@ -15,8 +16,14 @@ POSE_OUTPUT_GAIN = 0.01  # scales the MSRA init of the last layer: first predict
 class SE3Head(nn.Module):
     """The SE(3) layer: O (B, C, h, w) -> pose vector (B, 6) = (translation, axis-angle).
 
-    conv3x3 + LeakyReLU, global average pooling (any image size), linear. The pose matrix is
-    `geometry.pose_from_vec` of the vector, the exponential map of SO(3) on the rotation part.
+    conv3x3 + LeakyReLU, global average pooling (any image size), layer normalisation (no affine),
+    linear. The pose matrix is `geometry.pose_from_vec` of the vector, the exponential map of SO(3) on
+    the rotation part.
+
+    The normalisation is ours (the paper's supplementary, which details the layers, is not public):
+    pooled ConvLSTM outputs are small (|h| < 1, averaged over the map), so without it the linear layer
+    needs thousands of steps before its output reaches metre-scale translations; with it, a few
+    hundred (docs/model.md).
 
     Args:
         in_channels: C.
@@ -35,7 +42,8 @@ class SE3Head(nn.Module):
 
     def forward(self, O: torch.Tensor) -> torch.Tensor:
         """(B, C, h, w) -> (B, 6)."""
-        return self.fc(self.conv(O).mean(dim=(2, 3)))
+        pooled = self.conv(O).mean(dim=(2, 3))
+        return self.fc(F.layer_norm(pooled, pooled.shape[-1:]))
 
 
 class Tracking(nn.Module):

@@ -1,0 +1,136 @@
+"""The platform in real processes: SIGKILL and relaunch, 2-process DDP with gloo, sweeps, Optuna."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+from dvo.cli import main
+
+pytestmark = pytest.mark.slow
+
+
+def _dvo(args: list[str], **kwargs) -> subprocess.CompletedProcess:
+    env = {**os.environ, "WANDB_MODE": "disabled"}
+    return subprocess.run([sys.executable, "-m", "dvo.cli", *args], env=env, capture_output=True, text=True, **kwargs)
+
+
+def _runs(args: list[str]) -> Path:
+    return Path(args[args.index("--runs_dir") + 1])
+
+
+def _step(ckpt: Path) -> int:
+    return torch.load(ckpt, map_location="cpu", weights_only=False)["global_step"]
+
+
+def test_sigkill_then_the_same_command_resumes(tiny_fit_args):
+    args = ["fit", *tiny_fit_args, "--name", "killed", "--trainer.max_steps", "200",
+            "--trainer.val_check_interval", "1000", "--save_every_n_steps", "2"]
+    last = _runs(tiny_fit_args) / "killed" / "checkpoints" / "last.ckpt"
+    env = {**os.environ, "WANDB_MODE": "disabled"}
+    proc = subprocess.Popen([sys.executable, "-m", "dvo.cli", *args], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 240
+    while not (last.is_file() and _step(last) >= 4):
+        assert proc.poll() is None and time.monotonic() < deadline, "training did not reach step 4"
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    killed_at = _step(last)
+    assert 4 <= killed_at < 200
+    args[args.index("200")] = str(killed_at + 4)  # the same command, with a nearer end to keep the test short
+    done = _dvo(args, timeout=240)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert f"resuming killed from {last}" in done.stderr
+    assert _step(last) == killed_at + 4
+
+
+def test_ddp_two_processes_metric_equals_single_process(tiny_fit_args):
+    """A 2-process DDP fit (gloo): its validation metrics, computed with the 3 sequences split over the
+    ranks and gathered, equal a single-process validation of the same checkpoint."""
+    ddp = ["--data.init_args.val_count", "2", "--trainer.max_steps", "4", "--trainer.val_check_interval", "4"]
+    fit = _dvo(["fit", *tiny_fit_args, *ddp, "--name", "ddp", "--trainer.strategy", "ddp",
+                "--trainer.devices", "2"], timeout=300)
+    assert fit.returncode == 0, fit.stderr[-3000:]
+    run = _runs(tiny_fit_args) / "ddp"
+    results = json.loads((run / "results.json").read_text())
+    assert results["fit"]["global_step"] == 4
+    ddp_val = results["fit"]["val"]
+    assert main(["validate", *tiny_fit_args, *ddp, "--name", "single", "--ckpt_path",
+                 str(run / "checkpoints" / "last.ckpt")]) == 0
+    single_val = json.loads((_runs(tiny_fit_args) / "single" / "results.json").read_text())["validate"]
+    assert len([k for k in single_val if k.startswith("val/t_rel/")]) == 2  # both sequences seen
+    assert ddp_val.keys() == single_val.keys()
+    assert all(math.isfinite(single_val[k]) for k in ("val/t_rel", "val/r_rel", "val/ate"))
+    for key in single_val:
+        assert ddp_val[key] == pytest.approx(single_val[key], rel=1e-5, nan_ok=True), key
+
+
+def _tiny_grid_file(path: Path, args: list[str], body: str) -> Path:
+    """A sweep or search file whose cells run `tiny_fit_args` (minus the options the file sets itself)."""
+    configs = args[args.index("--config") + 1]
+    rest = [a for i, a in enumerate(args) if i not in (args.index("--config"), args.index("--config") + 1)]
+    runs_at = rest.index("--runs_dir")
+    del rest[runs_at : runs_at + 2]
+    path.write_text(f"configs: [{configs}]\nargs: {json.dumps(rest)}\n{body}")
+    return path
+
+
+def test_sweep_completes_is_interrupted_and_resumes(tiny_fit_args, tmp_path):
+    sweep = _tiny_grid_file(tmp_path / "grid.yaml", tiny_fit_args, """name: grid
+grid:
+  data.init_args.seq_len: [4, 5]
+  model.init_args.network.init_args.mode: [tracking, full]
+labels:
+  data.init_args.seq_len: T
+  model.init_args.network.init_args.mode: ""
+""")
+    runs = tmp_path / "sweep-runs"
+    env = {**os.environ, "WANDB_MODE": "disabled"}
+    proc = subprocess.Popen([sys.executable, "-m", "dvo.cli", "sweep", str(sweep), "--runs-dir", str(runs)],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    first = runs / "grid-T4-tracking" / "results.json"
+    deadline = time.monotonic() + 300
+    while not (first.is_file() and "test" in json.loads(first.read_text())):
+        assert proc.poll() is None and time.monotonic() < deadline, "first cell did not finish"
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)  # the sweep and the cell it is running
+    proc.wait()
+    done = _dvo(["sweep", str(sweep), "--runs-dir", str(runs), "--jobs", "2"], timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "4 cells, 1 finished" in done.stdout or "4 cells, 2 finished" in done.stdout
+    summary = (runs / "grid" / "summary.csv").read_text().splitlines()
+    assert len(summary) == 5 and all(",finished," in row for row in summary[1:])
+    md = (runs / "grid" / "summary.md").read_text()
+    for cell in ("grid-T4-tracking", "grid-T4-full", "grid-T5-tracking", "grid-T5-full"):
+        assert cell in md
+
+
+def test_optuna_study_of_two_trials_resumes_to_three(tiny_fit_args, tmp_path):
+    search = _tiny_grid_file(tmp_path / "search.yaml", tiny_fit_args, """name: study
+metric: val/ate
+space:
+  model.init_args.lr: {type: float, low: 1.0e-5, high: 1.0e-3, log: true}
+""")
+    runs = tmp_path / "tune-runs"
+    first = _dvo(["tune", str(search), "--trials", "2", "--runs-dir", str(runs)], timeout=600)
+    assert first.returncode == 0, first.stderr[-3000:]
+    assert "0 trials complete, running 2 more" in first.stdout
+    again = _dvo(["tune", str(search), "--trials", "3", "--runs-dir", str(runs)], timeout=600)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert "2 trials complete, running 1 more" in again.stdout
+    import optuna
+
+    study = optuna.load_study(study_name="study", storage=f"sqlite:///{runs / 'study' / 'study.db'}")
+    assert len([t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]) == 3
+    assert sorted(p.name for p in runs.iterdir() if p.name.startswith("study-t")) == [
+        "study-t0", "study-t1", "study-t2"]
