@@ -362,19 +362,20 @@ class ChairsDataModule(L.LightningDataModule):
         root: the `FlyingChairs_release` folder (holding `data/` and `FlyingChairs_train_val.txt`).
         batch_size: pairs per batch.
         num_workers: DataLoader worker processes.
+        val_split: the split validated on ("val"; "train" where a list has no validation pairs).
     """
 
     def __init__(self, root: str = "data/chairs/FlyingChairs_release", batch_size: int = 8,
-                 num_workers: int = 0) -> None:
+                 num_workers: int = 0, val_split: str = "val") -> None:
         super().__init__()
-        self.root, self.batch_size, self.num_workers = root, batch_size, num_workers
-
-    def _loader(self, split: str, shuffle: bool) -> DataLoader:
-        return DataLoader(ChairsDataset(self.root, split), batch_size=self.batch_size, shuffle=shuffle,
-                          num_workers=self.num_workers, persistent_workers=self.num_workers > 0)
+        self.root, self.batch_size, self.num_workers, self.val_split = root, batch_size, num_workers, val_split
 
     def train_dataloader(self) -> DataLoader:
-        return self._loader("train", shuffle=True)
+        dataset = ChairsDataset(self.root, "train")
+        return ResumableDataLoader(dataset, EpochSampler(len(dataset), seed=_run_seed()), batch_size=self.batch_size,
+                                   num_workers=self.num_workers, persistent_workers=self.num_workers > 0)
 
     def val_dataloader(self) -> DataLoader:
-        return self._loader("val", shuffle=False)
+        dataset = ChairsDataset(self.root, self.val_split)
+        return DataLoader(dataset, batch_size=self.batch_size, sampler=EpochSampler(len(dataset), shuffle=False),
+                          num_workers=self.num_workers)

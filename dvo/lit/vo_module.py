@@ -8,10 +8,12 @@ for KITTI-like sequences, TUM RPE for TUM-like ones, ATE for both) accumulate ov
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import lightning as L
 import torch
+from lightning.pytorch.loggers import WandbLogger
 from torch import nn
 
 from dvo.data.augment import Augmentation
@@ -20,6 +22,7 @@ from dvo.lit.optim import OptimConfig
 from dvo.model.losses import vo_loss
 from dvo.model.network import AdaptiveMemoryVO
 from dvo.model.streaming import StreamingVO
+from dvo.plots import save, top_view
 
 # The paper's rotation weight k of L_local and L_global per dataset (Section 4.1).
 PAPER_ROTATION_WEIGHT = {"kitti": 100.0, "tum": 1.0}
@@ -145,7 +148,21 @@ class VOModule(L.LightningModule):
     def _log_metrics(self, split: str) -> None:
         values = self.metrics[split].compute()
         self.log_dict({f"{split}/{k}": v for k, v in values.items()}, sync_dist=False)
+        self._plot_trajectories(split)
         self.metrics[split].reset()
+
+    def _plot_trajectories(self, split: str) -> None:
+        """Top views of this rank's sequences: `plots/<split>-<seq>.png` in the run directory (the last
+        one kept) and, when wandb logs the run, images under `<split>/trajectory/<seq>`."""
+        if self._trainer is None or self.trainer.sanity_checking:
+            return
+        folder = Path(self.trainer.default_root_dir) / "plots"
+        for sequence, (est, gt) in self.metrics[split].trajectories.items():
+            figure = top_view(gt[:, :3, 3], est[:, :3, 3], title=f"{split} {sequence}, step {self.global_step}")
+            path = save(figure, folder / f"{split}-{sequence}.png")
+            for logger in self.loggers:
+                if isinstance(logger, WandbLogger):
+                    logger.log_image(key=f"{split}/trajectory/{sequence}", images=[str(path)], step=self.global_step)
 
     def on_validation_epoch_end(self) -> None:
         self._log_metrics("val")
