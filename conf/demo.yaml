@@ -4,8 +4,8 @@ seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
-  max_steps: 600
-  val_check_interval: 200
+  max_steps: 1200
+  val_check_interval: 400
   check_val_every_n_epoch: null
   log_every_n_steps: 10
   num_sanity_val_steps: 0
@@ -21,7 +21,7 @@ model:
         memory_size: 11
         theta_rot: 0.005
         theta_trans: 0.6
-    lr: 5.0e-4
+    lr: 1.0e-3
     augmentation:
       class_path: dvo.data.augment.Augmentation
       init_args:

@@ -4,7 +4,9 @@
 KITTI-like sequences, TUM RPE for TUM-like ones; ATE for both) and flattens the results into scalars
 for the loggers: `t_rel`, `r_rel` (pooled over all segments, as the KITTI server), `t_rel_avg`,
 `r_rel_avg` (plain mean of sequences, the paper's Avg row), `t_rel/<seq>`, `r_rel/<seq>`, `rpe_trans`,
-`rpe_rot` (and per sequence), `ate`. Keys of a dataset that saw no sequence are left out.
+`rpe_rot` (and per sequence), `ate` (RMSE over the positions of all sequences: with KITTI- and
+TUM-like data mixed, read the per-sequence `ate/<seq>`). Keys of a dataset that saw no sequence are
+left out.
 """
 
 from __future__ import annotations
@@ -64,6 +66,7 @@ class SequenceMetrics(nn.Module):
                 out[f"rpe_trans/{name}"], out[f"rpe_rot/{name}"] = values["rpe_trans"], values["rpe_rot"]
         if ate["n_positions"] > 0:
             out["ate"] = ate["ate"]
+            out.update({f"ate/{name}": values["ate"] for name, values in ate["per_sequence"].items()})
         return {k: float(v) for k, v in out.items()}
 
     def reset(self) -> None:
