@@ -32,6 +32,7 @@ from rich.text import Text
 
 from dvo.attention import AttentionRecorder
 from dvo.baseline import read
+from dvo.checkpoint import load_foreign_checkpoint
 from dvo.data import kitti
 from dvo.data.images import parse_size
 from dvo.data.sequence import SequenceReader
@@ -68,8 +69,9 @@ def instantiate(raw: dict[str, Any], key: str, base: type) -> Any:
 def load_module(ckpt: str | Path, config: Path | None = None, device: str = "cpu") -> VOModule:
     """The `VOModule` of a checkpoint of `dvo fit`, in eval mode on `device`.
 
-    `VOModule.load_from_checkpoint` cannot rebuild it alone: the injected network is not among the saved
-    hyperparameters, so the module is built from the run configuration and the weights loaded into it.
+    The module is built from the run configuration (`config.yaml` beside `checkpoints/`) and the weights
+    are read with `weights_only=True`, so a checkpoint from elsewhere never runs code on loading
+    (`VOModule.load_from_checkpoint` would unpickle the whole file).
     An `eval_seq_len` left to the datamodule becomes the run's training window length, as in `dvo fit`.
     """
     ckpt = Path(ckpt)
@@ -79,7 +81,7 @@ def load_module(ckpt: str | Path, config: Path | None = None, device: str = "cpu
     module = instantiate(raw, "model", L.LightningModule)
     if module.hparams.get("eval_seq_len") is None:
         module.hparams.eval_seq_len = (raw.get("data") or {}).get("init_args", {}).get("seq_len")
-    state = torch.load(ckpt, map_location="cpu", weights_only=True)
+    state = load_foreign_checkpoint(ckpt)
     if "state_dict" not in state:
         raise DataError(f"{ckpt}: not a Lightning checkpoint (no state_dict)")
     module.load_state_dict(state["state_dict"])

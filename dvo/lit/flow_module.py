@@ -40,7 +40,7 @@ class FlowModule(L.LightningModule):
         decay: float = 0.5,
     ) -> None:
         super().__init__()
-        self.save_hyperparameters(ignore=["network"])
+        self.save_hyperparameters()  # with the network's class_path config, for load_from_checkpoint
         self.network = network
         self.optim = OptimConfig(lr, betas, weight_decay, decay_every, decay)
         self.val_epe = FlowEPE()

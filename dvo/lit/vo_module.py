@@ -8,6 +8,7 @@ for KITTI-like sequences, TUM RPE for TUM-like ones, ATE for both) accumulate ov
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,8 @@ from dvo.plots import save, top_view
 
 # The paper's rotation weight k of L_local and L_global per dataset (Section 4.1).
 PAPER_ROTATION_WEIGHT = {"kitti": 100.0, "tum": 1.0}
+# Saving the injected modules' configs (see __init__) is intended; Lightning's advice against it is not.
+warnings.filterwarnings("ignore", message=r"Attribute '(network|augmentation)' is an instance of `nn.Module`")
 PAPER_SEQ_LEN = 11  # frames per window in the paper's training and testing
 _STEP_SEED_STRIDE = 1_000_003  # augmentation seed of a step: seed * stride + step
 
@@ -66,7 +69,9 @@ class VOModule(L.LightningModule):
         eval_seq_len: int | None = None,
     ) -> None:
         super().__init__()
-        self.save_hyperparameters(ignore=["network", "augmentation"])
+        # The injected modules' class_path configs are saved too (LightningCLI records them), so
+        # `VOModule.load_from_checkpoint(path)` rebuilds the network without a config file.
+        self.save_hyperparameters()
         self.network = network
         self.augmentation = augmentation if augmentation is not None else Augmentation()
         self.rotation_weight = dict(PAPER_ROTATION_WEIGHT if rotation_weight is None else rotation_weight)

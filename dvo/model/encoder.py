@@ -6,13 +6,13 @@ load as they are (`load_flownet_weights`).
 
 from __future__ import annotations
 
-import pickle
 from collections.abc import Mapping
 from pathlib import Path
 
 import torch
 from torch import nn
 
+from dvo.checkpoint import load_foreign_checkpoint
 from dvo.errors import ConfigError
 from dvo.model.layers import conv, init_msra, scaled
 
@@ -124,10 +124,7 @@ def load_flownet_weights(encoder: FlowNetEncoder, source: str | Path | Mapping[s
     """
     name = str(source) if isinstance(source, str | Path) else "state dict"
     if isinstance(source, str | Path):
-        try:
-            source = torch.load(source, map_location="cpu", weights_only=True)
-        except (OSError, RuntimeError, EOFError, pickle.UnpicklingError) as err:
-            raise ConfigError(f"{name}: cannot read checkpoint: {err}") from err
+        source = load_foreign_checkpoint(source)
     state = source.get("state_dict", source)
     state = _encoder_keys(state)
     own = encoder.state_dict()

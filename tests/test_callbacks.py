@@ -1,0 +1,35 @@
+"""The sequence-length and attention-ablation sweep callbacks in a real `dvo fit` (CSV metrics)."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+from dvo.cli import main
+
+METRICS = ("t_rel", "r_rel", "ate")
+CALLBACKS = [
+    "--trainer.callbacks+=dvo.lit.callbacks.SeqLenSweep",
+    "--trainer.callbacks.lengths=[3, 5]",
+    "--trainer.callbacks+=dvo.lit.callbacks.AttentionAblationSweep",
+]
+
+
+def test_sweep_callbacks_log_their_tables_into_the_run_metrics(tiny_fit_args):
+    args = [*tiny_fit_args, "--trainer.max_steps", "3", "--name", "sweeps", *CALLBACKS]
+    assert main(["fit", *args]) == 0
+    runs = Path(args[args.index("--runs_dir") + 1])
+    rows = list(csv.DictReader((runs / "sweeps" / "csv" / "metrics.csv").open()))
+    (row,) = [{k: float(v) for k, v in r.items() if v} for r in rows if r.get("val/t_rel")]  # one validation
+    for metric in METRICS:
+        full = row[f"val_ablation/full/{metric}"]
+        for key in (f"val_seq_len/T3/{metric}", f"val_seq_len/T5/{metric}",
+                    f"val_ablation/no_temporal/{metric}", f"val_ablation/no_spatial/{metric}"):
+            assert math.isfinite(row[key]), key
+        # The run validates with its training length (5) and its full network: the same values.
+        assert row[f"val_seq_len/T5/{metric}"] == row[f"val/{metric}"] == full
+        assert row[f"val_seq_len/T3/{metric}"] != full
+    # Switching an attention off changes the trajectory (slightly, after 3 steps).
+    for mode in ("no_temporal", "no_spatial"):
+        assert any(row[f"val_ablation/{mode}/{m}"] != row[f"val_ablation/full/{m}"] for m in METRICS), mode
