@@ -54,6 +54,7 @@ def test_fit_command_parses(monkeypatch, capsys):
     assert exit_info.value.code in (0, None)
     config = yaml.safe_load(capsys.readouterr().out)
     trainer = config["trainer"]
-    assert (trainer["strategy"], trainer["devices"], trainer["num_nodes"]) == ("ddp", 4, 2)
+    # devices: jsonargparse keeps "4" a string (Lightning accepts it, as from the command line)
+    assert (trainer["strategy"], str(trainer["devices"]), trainer["num_nodes"]) == ("ddp", "4", 2)
     assert config["data"]["class_path"] == "dvo.data.datamodules.KittiDataModule"
     assert config["name"] == "kitti_paper-ddp"

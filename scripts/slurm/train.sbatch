@@ -1,0 +1,38 @@
+#!/bin/bash
+# Multi-node DDP training of the paper's KITTI recipe on SLURM, requeued on preemption or time limit.
+#
+#   sbatch scripts/slurm/train.sbatch                   # from the project root
+#   RUN_NAME=kitti-a sbatch scripts/slurm/train.sbatch  # another run
+#
+# One task per GPU: --ntasks-per-node must equal --gpus-per-node, and the dvo command passes them to
+# Lightning as --trainer.devices / --trainer.num_nodes. Lightning detects SLURM (SLURMEnvironment) and
+# takes ranks, the main address and port from the SLURM variables.
+#
+# Requeue: 90 s before the time limit SLURM sends SIGUSR1 to the tasks (--signal); Lightning's SLURM
+# plugin then saves runs/<name>/hpc_ckpt_<n>.ckpt and calls `scontrol requeue $SLURM_JOB_ID`. A preempted
+# job is requeued by SLURM itself (--requeue, on partitions with PreemptMode=REQUEUE). The relaunched job
+# runs this same command: the run name is fixed (--name), so `dvo fit` finds
+# runs/<name>/checkpoints/last.ckpt and resumes from it (same step, same wandb run, exact mid-epoch
+# position). While a run has a last.ckpt, Lightning's hpc checkpoint is not used: the work since the last
+# --save_every_n_steps save is redone, so keep that interval short against the preemption rate.
+#
+#SBATCH --job-name=dvo-kitti
+#SBATCH --nodes=2
+#SBATCH --ntasks-per-node=4
+#SBATCH --gpus-per-node=4
+#SBATCH --cpus-per-task=8
+#SBATCH --mem=0
+#SBATCH --time=24:00:00
+#SBATCH --requeue
+#SBATCH --signal=SIGUSR1@90
+#SBATCH --open-mode=append
+#SBATCH --output=dvo-kitti-%j.out
+
+set -euo pipefail
+
+RUN_NAME=${RUN_NAME:-kitti_paper-ddp}
+export WANDB_MODE=${WANDB_MODE:-offline}  # compute nodes rarely reach the internet: `wandb sync` later
+
+srun .venv/bin/dvo fit --config conf/kitti_paper.yaml --name "$RUN_NAME" \
+    --trainer.strategy ddp --trainer.devices "$SLURM_NTASKS_PER_NODE" --trainer.num_nodes "$SLURM_NNODES" \
+    --save_every_n_steps 500
