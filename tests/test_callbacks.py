@@ -20,7 +20,7 @@ def test_sweep_callbacks_log_their_tables_into_the_run_metrics(tiny_fit_args):
     args = [*tiny_fit_args, "--trainer.max_steps", "3", "--name", "sweeps", *CALLBACKS]
     assert main(["fit", *args]) == 0
     runs = Path(args[args.index("--runs_dir") + 1])
-    rows = list(csv.DictReader((runs / "sweeps" / "csv" / "metrics.csv").open()))
+    rows = list(csv.DictReader((runs / "sweeps" / "csv" / "version_0" / "metrics.csv").open()))
     (row,) = [{k: float(v) for k, v in r.items() if v} for r in rows if r.get("val/t_rel")]  # one validation
     for metric in METRICS:
         full = row[f"val_ablation/full/{metric}"]

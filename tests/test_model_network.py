@@ -98,10 +98,10 @@ def test_refining_options(beta_norm: str, first_guidance: str) -> None:
 
 def test_memory_motion_pred_ignores_given_motion() -> None:
     torch.manual_seed(0)
-    model = AdaptiveMemoryVO(width=TINY, memory_motion="pred").eval()
+    model = AdaptiveMemoryVO(width=TINY, memory_motion="pred", theta_rot=0.5).eval()
     images = torch.rand(1, 5, 3, 64, 64)
     torch.testing.assert_close(model(images, motion_straight(1, 4, 5.0)).abs_vec, model(images).abs_vec)
-    assert model(images).stored.tolist() == [[True, False, False, False]]  # predictions near identity
+    assert model(images).stored.tolist() == [[True, False, False, False]]  # untrained predictions: small motions
 
 
 @pytest.mark.parametrize(

@@ -23,12 +23,14 @@ def _weights(path: Path) -> dict[str, torch.Tensor]:
 def test_fit_writes_a_complete_run_directory(tiny_fit_args):
     assert main(["fit", *tiny_fit_args, "--name", "fit"]) == 0
     run = _runs(tiny_fit_args) / "fit"
-    for name in ("config.yaml", "checkpoints/last.ckpt", "checkpoints/best.ckpt", "csv/metrics.csv", "results.json"):
+    files = ("config.yaml", "checkpoints/last.ckpt", "checkpoints/best.ckpt", "csv/version_0/metrics.csv")
+    files += ("results.json",)
+    for name in files:
         assert (run / name).is_file(), name
     results = json.loads((run / "results.json").read_text())
     assert results["fit"]["status"] == "finished" and results["fit"]["global_step"] == 6
     assert {"val/t_rel", "val/r_rel", "val/ate"} <= set(results["fit"]["val"])
-    rows = list(csv.DictReader((run / "csv" / "metrics.csv").open()))
+    rows = list(csv.DictReader((run / "csv" / "version_0" / "metrics.csv").open()))
     assert any(r.get("train/loss") for r in rows) and any(r.get("val/ate") for r in rows)
     assert torch.load(run / "checkpoints" / "last.ckpt", weights_only=False)["global_step"] == 6
 

@@ -57,9 +57,9 @@ class DvoCLI(LightningCLI):
             if not self.run.last_checkpoint.is_file():
                 raise DataError(f"--ckpt_path last: {self.run.last_checkpoint} does not exist")
             cfg.ckpt_path = str(self.run.last_checkpoint)
-        if self.subcommand == "fit" and cfg.get("ckpt_path") is None and self.run.last_checkpoint.is_file():
-            cfg.ckpt_path = str(self.run.last_checkpoint)
-            print(f"dvo: resuming {self.run.name} from {self.run.last_checkpoint}", file=sys.stderr)
+        if self.subcommand == "fit" and cfg.get("ckpt_path") is None and (latest := self.run.latest_checkpoint()):
+            cfg.ckpt_path = str(latest)
+            print(f"dvo: resuming {self.run.name} from {latest}", file=sys.stderr)
 
     def _instantiate_trainer(self, config: dict[str, Any], callbacks: list[Callback]) -> Trainer:
         cfg = self.config[self.subcommand]
@@ -74,7 +74,8 @@ class DvoCLI(LightningCLI):
         return super()._instantiate_trainer(config, callbacks)
 
     def _loggers(self, cfg: Namespace) -> list[Logger]:
-        loggers: list[Logger] = [CSVLogger(save_dir=str(self.run.root), name="csv", version="")]
+        # One CSV folder per launch (csv/version_N/metrics.csv): CSVLogger rewrites an existing file.
+        loggers: list[Logger] = [CSVLogger(save_dir=str(self.run.root), name="csv")]
         if cfg.wandb and os.environ.get("WANDB_MODE", "offline") != "disabled":
             os.environ.setdefault("WANDB_MODE", "offline")
             loggers.append(

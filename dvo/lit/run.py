@@ -1,6 +1,7 @@
 """Run directories: deterministic names, so that a relaunched command finds its own run.
 
-`runs/<name>/` holds `config.yaml`, `checkpoints/` (`last.ckpt`, `best.ckpt`), `csv/` (CSV logs),
+`runs/<name>/` holds `config.yaml`, `checkpoints/` (`last.ckpt`, `best.ckpt`), `csv/version_N/` (CSV
+logs, one folder per launch),
 `wandb/` (offline wandb files), `wandb_id` and `results.json`.
 """
 
@@ -34,6 +35,11 @@ class RunDir:
     @property
     def last_checkpoint(self) -> Path:
         return self.checkpoints / "last.ckpt"
+
+    def latest_checkpoint(self) -> Path | None:
+        """The newer of `last.ckpt` and the `hpc_ckpt_N.ckpt` Lightning saves when SLURM preempts a job."""
+        candidates = [p for p in (self.last_checkpoint, *self.root.glob("hpc_ckpt_*.ckpt")) if p.is_file()]
+        return max(candidates, key=lambda p: p.stat().st_mtime, default=None)
 
     @property
     def results(self) -> Path:
