@@ -93,6 +93,8 @@ class BaselineConfig:
         ransac_confidence: RANSAC confidence.
         lost_policy: `constant_velocity` or `identity`, the motion of a lost frame.
         lost_fraction: a sequence with more than this fraction of lost frames is marked "lost track".
+        patch_size: ORB descriptor patch (and border) in pixels; OpenCV's 31 leaves no keypoint in frames
+            under about 64 pixels high, so tiny synthetic frames need a smaller one (e.g. 11).
     """
 
     features: int = 2000
@@ -106,6 +108,7 @@ class BaselineConfig:
     ransac_confidence: float = 0.999
     lost_policy: str = "constant_velocity"
     lost_fraction: float = 0.2
+    patch_size: int = 31
 
     def __post_init__(self) -> None:
         if self.detector not in DETECTORS:
@@ -234,7 +237,8 @@ class FeatureExtractor:
 
     def __init__(self, config: BaselineConfig) -> None:
         self.config = config
-        self._orb = cv2.ORB_create(nfeatures=config.features)
+        self._orb = cv2.ORB_create(nfeatures=config.features, edgeThreshold=config.patch_size,
+                                   patchSize=config.patch_size)
         self._fast = None
         if config.detector == "fast":
             self._fast = cv2.FastFeatureDetector_create(threshold=config.fast_threshold)
@@ -495,6 +499,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--size", type=parse_size, help="HxW to track at (default: native)")
     parser.add_argument("--features", type=int, default=defaults.features, help="keypoints per frame")
     parser.add_argument("--detector", choices=DETECTORS, default=defaults.detector)
+    parser.add_argument("--patch-size", type=int, default=defaults.patch_size, help="ORB patch and border, px")
     parser.add_argument("--lost-policy", choices=LOST_POLICIES, default=defaults.lost_policy)
     parser.add_argument("--lost-fraction", type=float, default=defaults.lost_fraction,
                         help="mark a sequence 'lost track' above this fraction of lost frames")
@@ -505,7 +510,7 @@ def main(argv: list[str]) -> int:
     """Run `dvo baseline`; returns the exit status."""
     args = _parser().parse_args(argv)
     config = BaselineConfig(features=args.features, detector=args.detector, lost_policy=args.lost_policy,
-                            lost_fraction=args.lost_fraction)
+                            lost_fraction=args.lost_fraction, patch_size=args.patch_size)
     console = Console()
     console.width = max(console.width, TABLE_WIDTH)
     rows = []
