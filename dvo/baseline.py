@@ -39,15 +39,14 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from dvo.data import kitti, tum
 from dvo.data.images import parse_size
+from dvo.data.select import add_sequence_arguments, read
 from dvo.data.sequence import Sequence, SequenceReader
 from dvo.errors import ConfigError, DataError
 from dvo.evaluate import evaluate_kitti, evaluate_tum
 from dvo.geometry import relative_poses, rotation_angle
 from dvo.trajectory import Trajectory, write_kitti, write_tum
 
-DATASETS = ("kitti", "tum")
 DETECTORS = ("orb", "fast")
 LOST_POLICIES = ("constant_velocity", "identity")
 DESCRIPTOR_BYTES = 32  # ORB descriptors are 256 bits
@@ -454,13 +453,6 @@ def _json_safe(value):
     return None if isinstance(value, float) and math.isnan(value) else value
 
 
-def read(dataset: str, root: Path, name: str, camera: str) -> Sequence:
-    """One sequence of `root`: KITTI `root/sequences/<name>`, TUM folder `root/<name>`."""
-    if dataset == "kitti":
-        return kitti.read_sequence(root, name, camera)
-    return tum.read_sequence(root / name)
-
-
 def _cell(value: float | None, digits: int) -> str:
     return "-" if value is None or math.isnan(value) else f"{value:.{digits}f}"
 
@@ -490,12 +482,8 @@ def results_table(rows: list[tuple[BaselineResult, dict]], dataset: str) -> Tabl
 def _parser() -> argparse.ArgumentParser:
     defaults = BaselineConfig()
     parser = argparse.ArgumentParser(prog="dvo baseline", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--dataset", choices=DATASETS, required=True)
-    parser.add_argument("--root", type=Path, required=True,
-                        help="KITTI odometry root (sequences/, poses/) or folder of TUM rgbd_dataset_* folders")
-    parser.add_argument("--sequences", nargs="+", required=True, help="KITTI ids (06) or TUM folder names")
+    add_sequence_arguments(parser)
     parser.add_argument("--out", type=Path, required=True, help="folder for <seq>.txt and <seq>.json")
-    parser.add_argument("--camera", default="image_2", choices=kitti.CAMERAS, help="KITTI camera folder")
     parser.add_argument("--size", type=parse_size, help="HxW to track at (default: native)")
     parser.add_argument("--features", type=int, default=defaults.features, help="keypoints per frame")
     parser.add_argument("--detector", choices=DETECTORS, default=defaults.detector)

@@ -1,9 +1,9 @@
 """`dvo demo` (`make demo`): the main job on the embedded default, end to end on a CPU.
 
-1. Renders the synthetic KITTI-layout dataset into `data/synthetic/kitti` if it is missing.
-2. Evaluates the untrained network (same seed, same architecture) on the test sequences.
-3. Trains `conf/demo.yaml` (resuming `runs/demo` if it was interrupted).
-4. Evaluates the trained network and prints both drift tables side by side, with the paths of the
+1. Evaluates the untrained network (same seed, same architecture) on the test sequences; the preset's
+   `SyntheticDataModule` renders its KITTI-layout dataset into `data/synthetic/` on first use.
+2. Trains `conf/demo.yaml` (resuming `runs/demo` if it was interrupted).
+3. Evaluates the trained network and prints both drift tables side by side, with the paths of the
    checkpoint and the trajectory plots.
 """
 
@@ -18,15 +18,10 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from dvo.data import synth_cli
 from dvo.lit.cli import lightning_main
 from dvo.lit.run import RunDir
 
 CONF = Path(__file__).resolve().parents[1] / "conf" / "demo.yaml"
-DATA = Path("data/synthetic/kitti")
-# The demo set: 3 training, 1 validation and 2 test sequences of car-like motion.
-SYNTH_ARGS = ["--layout", "kitti", "--sequences", "6", "--frames", "300", "--size", "64x192", "--seed", "0",
-              "--motion", "car"]
 
 
 def _test_metrics(run: RunDir) -> dict[str, float]:
@@ -57,18 +52,13 @@ def main(argv: list[str]) -> int:
     args, extra = parser.parse_known_args(argv)
     console = Console()
     start = time.perf_counter()
-    if not (DATA / "poses").is_dir():
-        console.print(f"[bold]1/4[/] rendering the synthetic dataset into {DATA}")
-        synth_cli.main(["--out", str(DATA), *SYNTH_ARGS])
-    else:
-        console.print(f"[bold]1/4[/] synthetic dataset found in {DATA}")
     common = ["--config", args.config, "--runs_dir", args.runs_dir, *extra]
     untrained, trained = RunDir(Path(args.runs_dir) / "demo-untrained"), RunDir(Path(args.runs_dir) / "demo")
-    console.print("[bold]2/4[/] evaluating the untrained network")
+    console.print("[bold]1/3[/] evaluating the untrained network (renders the synthetic data on first use)")
     lightning_main(["test", *common, "--name", untrained.name, "--wandb", "false"])
-    console.print("[bold]3/4[/] training (Ctrl-C is safe: the same command resumes)")
+    console.print("[bold]2/3[/] training (interrupted? the same command resumes)")
     lightning_main(["fit", *common, "--name", trained.name])
-    console.print("[bold]4/4[/] evaluating the trained network")
+    console.print("[bold]3/3[/] evaluating the trained network")
     lightning_main(["test", *common, "--name", trained.name, "--ckpt_path", str(trained.last_checkpoint)])
     console.print(_table(_test_metrics(untrained), _test_metrics(trained)))
     console.print(f"checkpoint: {trained.last_checkpoint}")

@@ -31,10 +31,9 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColum
 from rich.text import Text
 
 from dvo.attention import AttentionRecorder
-from dvo.baseline import read
 from dvo.checkpoint import load_foreign_checkpoint
-from dvo.data import kitti
 from dvo.data.images import parse_size
+from dvo.data.select import add_sequence_arguments, read
 from dvo.data.sequence import SequenceReader
 from dvo.errors import ConfigError, DataError
 from dvo.lit.prediction import FORMATS, file_format, write_trajectory
@@ -184,12 +183,8 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="dvo predict-seq", description=__doc__.split("\n\n")[0])
     parser.add_argument("--ckpt", type=Path, required=True, help="checkpoint of `dvo fit` (last.ckpt, best.ckpt)")
     parser.add_argument("--config", type=Path, help="run configuration (default: <run>/config.yaml)")
-    parser.add_argument("--dataset", choices=("kitti", "tum"), required=True)
-    parser.add_argument("--root", type=Path, required=True,
-                        help="KITTI odometry root (sequences/, poses/) or folder of TUM rgbd_dataset_* folders")
-    parser.add_argument("--sequences", nargs="+", required=True, help="KITTI ids (06) or TUM folder names")
+    add_sequence_arguments(parser)
     parser.add_argument("--out", type=Path, required=True, help="folder of the output files")
-    parser.add_argument("--camera", default="image_2", choices=kitti.CAMERAS, help="KITTI camera folder")
     parser.add_argument("--size", type=parse_size, help="HxW to predict at (default: the run's training size)")
     parser.add_argument("--seq-len", type=int, help="window length T (default: the module's eval_seq_len)")
     parser.add_argument("--format", choices=FORMATS, default="auto", help="file format (auto: the dataset's)")
