@@ -112,6 +112,7 @@ def lightning_main(argv: list[str]) -> int:
     """Entry point of the Lightning subcommands; `argv` starts with the subcommand."""
     warnings.filterwarnings("ignore", message="LightningCLI's args parameter is intended")
     warnings.filterwarnings("ignore", message="You have overridden `on_after_batch_transfer`")
+    warnings.filterwarnings("ignore", message=r"`isinstance\(treespec, LeafSpec\)` is deprecated")
     DvoCLI(
         model_class=None,
         datamodule_class=None,
