@@ -163,7 +163,8 @@ class VOModule(L.LightningModule):
             return
         folder = Path(self.trainer.default_root_dir) / "plots"
         for sequence, (est, gt) in self.metrics[split].trajectories.items():
-            figure = top_view(gt[:, :3, 3], est[:, :3, 3], title=f"{split} {sequence}, step {self.global_step}")
+            title = f"{split} {sequence}" + (f", step {self.global_step}" if split == "val" else "")
+            figure = top_view(gt[:, :3, 3], est[:, :3, 3], title=title)
             path = save(figure, folder / f"{split}-{sequence}.png")
             for logger in self.loggers:
                 if isinstance(logger, WandbLogger):
