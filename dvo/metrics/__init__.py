@@ -1,4 +1,4 @@
-"""Trajectory and flow metrics that equal the official tools (../shared/specs/METRICS.md).
+"""Trajectory and flow metrics that equal the official tools (docs/metrics.md).
 
 Pure tensor functions and torchmetrics `Metric`s around them, DDP-safe (list states reduced by
 concatenation, sum states for flow):

@@ -1,6 +1,6 @@
 """KITTI odometry drift, `t_rel` (%) and `r_rel` (deg/100 m), as the devkit's `evaluate_odometry.cpp`.
 
-The steps of ../shared/specs/METRICS.md, vectorised over all segments:
+The steps of docs/metrics.md (the devkit's algorithm), vectorised over all segments:
 
 1. `dist[i] = dist[i-1] + ||t_gt[i] - t_gt[i-1]||`, path length along the ground truth;
 2. start frames `first = 0, 10, 20, ...`; lengths `L = 100, 200, ..., 800` m;

@@ -1,5 +1,5 @@
 """TUM RGB-D relative pose error over a fixed time delta (`evaluate_rpe.py --fixed_delta`), as
-../shared/specs/METRICS.md defines it. The ATE is in `dvo.metrics.ate`.
+docs/metrics.md defines it. The ATE is in `dvo.metrics.ate`.
 """
 
 from __future__ import annotations
