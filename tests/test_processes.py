@@ -93,6 +93,7 @@ grid:
 labels:
   data.init_args.seq_len: T
   model.init_args.network.init_args.mode: ""
+test: false
 """)
     runs = tmp_path / "sweep-runs"
     env = {**os.environ, "WANDB_MODE": "disabled"}
@@ -100,7 +101,7 @@ labels:
                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     first = runs / "grid-T4-tracking" / "results.json"
     deadline = time.monotonic() + 300
-    while not (first.is_file() and "test" in json.loads(first.read_text())):
+    while not (first.is_file() and json.loads(first.read_text()).get("fit", {}).get("status") == "finished"):
         assert proc.poll() is None and time.monotonic() < deadline, "first cell did not finish"
         time.sleep(0.2)
     os.killpg(proc.pid, signal.SIGKILL)  # the sweep and the cell it is running
