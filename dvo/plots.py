@@ -29,7 +29,7 @@ def top_view(gt_positions: torch.Tensor, est_positions: torch.Tensor, plane: str
     """
     h, v = (_AXES[c] for c in plane)
     fig, ax = plt.subplots(figsize=(6, 6))
-    for positions, label, style in ((gt_positions, "Ground Truth", "r-"), (est_positions, "Estimate", "b-")):
+    for positions, label, style in ((gt_positions, "Ground Truth", "k-"), (est_positions, "Estimate", "b-")):
         p = positions.detach().cpu().double()
         ax.plot(p[:, h].numpy(), p[:, v].numpy(), style, label=label, linewidth=1)
     gt = gt_positions.detach().cpu().double()
