@@ -33,6 +33,10 @@ def test_fit_writes_a_complete_run_directory(tiny_fit_args):
     rows = list(csv.DictReader((run / "csv" / "version_0" / "metrics.csv").open()))
     assert any(r.get("train/loss") for r in rows) and any(r.get("val/ate") for r in rows)
     assert torch.load(run / "checkpoints" / "last.ckpt", weights_only=False)["global_step"] == 6
+    from dvo.lit.vo_module import VOModule
+
+    module = VOModule.load_from_checkpoint(run / "checkpoints" / "last.ckpt")  # no config file needed
+    assert module.network.encoder.conv1[0].out_channels == 4  # width 1/16 of FlowNetS's 64
 
 
 def test_run_name_is_deterministic_and_relaunch_resumes(tiny_fit_args, capsys):
