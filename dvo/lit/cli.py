@@ -50,9 +50,8 @@ class DvoCLI(LightningCLI):
 
     def before_instantiate_classes(self) -> None:
         cfg = self.config[self.subcommand]
-        flat = _plain(cfg)
         files = [str(p) for p in (cfg.get("config") or [])]
-        self.run = RunDir(Path(cfg.runs_dir) / (cfg.name or run_name(flat, files)))
+        self.run = RunDir(Path(cfg.runs_dir) / (cfg.name or run_name(cfg.as_dict(), files)))
         if cfg.get("ckpt_path") == "last":
             if not self.run.last_checkpoint.is_file():
                 raise DataError(f"--ckpt_path last: {self.run.last_checkpoint} does not exist")
@@ -101,11 +100,6 @@ class DvoCLI(LightningCLI):
             enable_version_counter=False,
         )
         return [LastCheckpoint(self.run.last_checkpoint, every_n_steps), best, ResultsCallback()]
-
-
-def _plain(cfg: Namespace) -> dict[str, Any]:
-    """The configuration as nested plain dicts (for hashing into the run name)."""
-    return {k: v for k, v in cfg.clone().as_dict().items()}
 
 
 def lightning_main(argv: list[str]) -> int:
