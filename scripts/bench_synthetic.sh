@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The synthetic benchmark of docs/results.md, end to end (about 1-2 hours on 2 CPU cores).
+# The synthetic benchmark of docs/results.md, end to end (about 40 minutes on an idle 2-core CPU).
 # Every step resumes: run the script again after an interruption.
 set -euo pipefail
 cd "$(dirname "$0")/.."
