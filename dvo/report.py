@@ -128,6 +128,10 @@ def collect(paths: list[Path]) -> list[Method]:
             methods.append(run_method(path))
         else:
             raise DataError(f"{path}: neither a run directory (results.json) nor a sweep output ({SUMMARY_FILE})")
+    labels = [m.label for m in methods]
+    for method in methods:  # cells of two sweeps with the same grid: name them by their sweep
+        if labels.count(method.label) > 1 and method.sweep:
+            method.label = f"{method.sweep}/{method.label}"
     return methods
 
 
