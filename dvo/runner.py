@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from dvo.errors import ConfigError
 from dvo.lit.run import RunDir
 
@@ -56,6 +58,22 @@ class RunSpec:
         if subcommand == "test":
             cmd += ["--ckpt_path", str(self.run.last_checkpoint)]
         return cmd
+
+
+def read_run_file(path: str | Path, kind: str, required: tuple[str, ...]) -> dict[str, Any]:
+    """A sweep or search YAML file as a dict; `kind` names it in errors, `required` keys must be non-empty.
+
+    Raises:
+        ConfigError: the file is missing or a required key is missing or empty.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: {kind} file not found")
+    raw = yaml.safe_load(path.read_text()) or {}
+    for key in required:
+        if not raw.get(key):
+            raise ConfigError(f"{path}: `{key}` is missing or empty")
+    return raw
 
 
 def read_results(run: RunDir) -> dict[str, Any]:

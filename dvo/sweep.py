@@ -29,10 +29,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from dvo.errors import ConfigError, DvoError
-from dvo.runner import RunSpec, execute, is_finished, read_results
+from dvo.runner import RunSpec, execute, is_finished, read_results, read_run_file
 
 SUMMARY_METRICS = ("t_rel", "r_rel", "rpe_trans", "rpe_rot", "ate")
 
@@ -51,15 +49,10 @@ class Sweep:
     @classmethod
     def load(cls, path: str | Path) -> Sweep:
         path = Path(path)
-        if not path.is_file():
-            raise ConfigError(f"{path}: sweep file not found")
-        raw = yaml.safe_load(path.read_text()) or {}
+        raw = read_run_file(path, "sweep", ("configs", "grid"))
         known = {"name", "configs", "grid", "args", "labels", "test"}
         if unknown := sorted(set(raw) - known):
             raise ConfigError(f"{path}: unknown keys {unknown}; a sweep file has {sorted(known)}")
-        for key in ("configs", "grid"):
-            if not raw.get(key):
-                raise ConfigError(f"{path}: `{key}` is missing or empty")
         if bad := [k for k, v in raw["grid"].items() if not isinstance(v, list) or not v]:
             raise ConfigError(f"{path}: grid values must be non-empty lists, not for {bad}")
         return cls(

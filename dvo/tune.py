@@ -28,10 +28,9 @@ from pathlib import Path
 from typing import Any
 
 import optuna
-import yaml
 
 from dvo.errors import ConfigError
-from dvo.runner import RunSpec, execute
+from dvo.runner import RunSpec, execute, read_run_file
 
 _SUGGEST = {
     "float": lambda t, k, s: t.suggest_float(k, s["low"], s["high"], log=s.get("log", False)),
@@ -54,12 +53,7 @@ class Search:
     @classmethod
     def load(cls, path: str | Path) -> Search:
         path = Path(path)
-        if not path.is_file():
-            raise ConfigError(f"{path}: search file not found")
-        raw = yaml.safe_load(path.read_text()) or {}
-        for key in ("configs", "space"):
-            if not raw.get(key):
-                raise ConfigError(f"{path}: `{key}` is missing or empty")
+        raw = read_run_file(path, "search", ("configs", "space"))
         for key, spec in raw["space"].items():
             if spec.get("type") not in _SUGGEST:
                 kind = spec.get("type")

@@ -29,6 +29,7 @@ from dvo.metrics import (
     summarise,
 )
 from dvo.trajectory import associate, read_kitti, read_tum
+from tests.reference import take_greedily
 
 REL = 2e-4  # agreement demanded with the official tools
 f32 = np.float32
@@ -90,14 +91,7 @@ def associate_reference(first: dict, second: dict, max_dt: float = 0.02) -> list
         for b in b_sorted[np.searchsorted(b_sorted, a - 0.1) : np.searchsorted(b_sorted, a + 0.1)]:
             if abs(a - b) < max_dt:
                 candidates.append((abs(a - b), a, float(b)))
-    candidates.sort()
-    free_a, free_b, matches = set(first), set(second), []
-    for _, a, b in candidates:
-        if a in free_a and b in free_b:
-            free_a.remove(a)
-            free_b.remove(b)
-            matches.append((a, b))
-    return sorted(matches)
+    return take_greedily(candidates, first, second)
 
 
 def ate_reference(model: np.ndarray, data: np.ndarray, with_scale: bool) -> tuple[float, float]:

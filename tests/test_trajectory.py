@@ -11,6 +11,7 @@ import torch
 from dvo import geometry
 from dvo.errors import FormatError
 from dvo.trajectory import Trajectory, associate, read_kitti, read_tum, write_kitti, write_tum
+from tests.reference import take_greedily
 
 KITTI_LINE = "1 0 0 0.5 0 1 0 0.25 0 0 1 2"
 TUM_HEADER = "# timestamp tx ty tz qx qy qz qw"
@@ -23,14 +24,8 @@ def random_poses(n: int, seed: int = 0) -> torch.Tensor:
 
 def associate_all_pairs(a: list[float], b: list[float], max_dt: float, offset: float = 0.0) -> list[tuple]:
     """Reference: `associate.py` of the TUM tools, all pairs sorted by (|dt|, a, b), taken greedily."""
-    candidates = sorted((abs(x - (y + offset)), x, y) for x in a for y in b if abs(x - (y + offset)) < max_dt)
-    free_a, free_b, matches = set(a), set(b), []
-    for _, x, y in candidates:
-        if x in free_a and y in free_b:
-            free_a.remove(x)
-            free_b.remove(y)
-            matches.append((x, y))
-    return sorted(matches)
+    candidates = [(abs(x - (y + offset)), x, y) for x in a for y in b if abs(x - (y + offset)) < max_dt]
+    return take_greedily(candidates, a, b)
 
 
 def test_kitti_round_trip(tmp_path):
