@@ -1,14 +1,16 @@
 # The project's evidence (docs/results.md): a synthetic benchmark sized for a 2-core CPU.
 # KITTI-layout sequences (car-like motion, 10 Hz) and TUM-layout sequences (hand-held 6-DoF motion at
-# 30 Hz with abrupt jumps and a texture-less stretch in each), mixed in one run; 4 training and 2 test
-# sequences of each. Small width and image size, a fixed step budget; the same seed for every cell.
-# Sweeps: conf/sweeps/bench_ablation.yaml and conf/sweeps/bench_seq_len.yaml.
+# 30 Hz with abrupt jumps and a texture-less stretch in each), mixed in one run; 20 training and 2 test
+# sequences of each, 200 frames a sequence (many short sequences: with 4 long ones the network
+# memorised them and predicted the mean speed, docs/results.md). Small width and image size, a fixed
+# step budget. Each dataset's memory thresholds and rotation weight are the paper's.
+# Sweeps: conf/sweeps/bench_ablation.yaml and conf/sweeps/bench_seq_len.yaml (3 seeds each).
 seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
-  max_steps: 1200
-  val_check_interval: 400
+  max_steps: 2500
+  val_check_interval: 500
   check_val_every_n_epoch: null
   log_every_n_steps: 20
   num_sanity_val_steps: 0
@@ -26,7 +28,10 @@ model:
         theta_rot: 0.005
         theta_trans: 0.6
     rotation_weight: {kitti: 100.0, tum: 1.0}
+    memory_thresholds: {tum: [0.01, 0.01]}  # kitti: the network's theta_rot, theta_trans
     lr: 1.0e-3
+    decay_every: 1000  # the paper's step schedule (halve the rate), compressed to the budget
+    decay: 0.5
     augmentation:
       class_path: dvo.data.augment.Augmentation
       init_args: {flip_p: 0.0, jitter: true}
@@ -40,8 +45,8 @@ data:
         root: data/synthetic
         layout: kitti
         motion: car
-        sequences: 6
-        frames: 300
+        sequences: 22
+        frames: 200
         seed: 0
         val_count: 2
       tum:
@@ -49,8 +54,8 @@ data:
         root: data/synthetic
         layout: tum
         motion: handheld
-        sequences: 6
-        frames: 300
+        sequences: 22
+        frames: 200
         seed: 1
         textureless_fraction: 0.3
         val_count: 2

@@ -149,7 +149,8 @@ def predict_reader(module: VOModule, reader: SequenceReader, seq_len: int | None
     """
     n = len(reader)
     recorder = AttentionRecorder(n) if attention else None
-    stream = StreamingVO(module.network, window=seq_len or module.eval_seq_len, on_window=recorder)
+    stream = StreamingVO(module.network, window=seq_len or module.eval_seq_len, on_window=recorder,
+                         thresholds=module.thresholds(reader.dataset))
     device = next(module.network.parameters()).device
     task = progress.add_task(reader.name, total=n, rss="") if progress is not None else None
     poses, samples = [], {}

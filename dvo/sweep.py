@@ -14,7 +14,9 @@ test: true                          # run `dvo test` after each fit
 ```
 
 Cells are separate processes named `<name>-<label><value>...`; launching the sweep again skips
-finished cells and resumes interrupted ones from their `last.ckpt`. The summary is written to
+finished cells and resumes interrupted ones from their `last.ckpt`. With `--jobs N` the CPU cores are
+shared out: each cell gets `cores // N` threads (`OMP_NUM_THREADS`, unless it is set already), so N
+parallel cells do not oversubscribe the machine. The summary is written to
 `<runs_dir>/<name>/summary.md` and `summary.csv`.
 """
 
@@ -24,6 +26,7 @@ import argparse
 import csv
 import itertools
 import math
+import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -128,7 +131,7 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="dvo sweep", description=__doc__.split("\n\n")[0])
     parser.add_argument("sweep", help="sweep file, e.g. conf/sweeps/seq_len.yaml")
     parser.add_argument("--runs-dir", default="runs", help="folder of the run directories")
-    parser.add_argument("--jobs", type=int, default=1, help="cells run in parallel")
+    parser.add_argument("--jobs", type=int, default=1, help="cells run in parallel (each gets cores // jobs threads)")
     parser.add_argument("--dry-run", action="store_true", help="print the cells' commands and exit")
     args, extra = parser.parse_known_args(argv)
     sweep = Sweep.load(args.sweep)
@@ -140,6 +143,10 @@ def main(argv: list[str]) -> int:
     todo = [spec for _, spec in cells if not is_finished(spec)]
     print(f"dvo sweep {sweep.name}: {len(cells)} cells, {len(cells) - len(todo)} finished, {len(todo)} to run")
     failures: list[str] = []
+    jobs = max(1, args.jobs)
+    if jobs > 1 and "OMP_NUM_THREADS" not in os.environ:
+        os.environ["OMP_NUM_THREADS"] = str(max(1, (os.cpu_count() or 1) // jobs))
+        print(f"  {jobs} cells at a time, {os.environ['OMP_NUM_THREADS']} thread(s) each")
 
     def run(spec: RunSpec) -> None:
         try:
@@ -148,7 +155,7 @@ def main(argv: list[str]) -> int:
         except DvoError as err:
             failures.append(str(err))
 
-    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
         list(pool.map(run, todo))
     md, cs = write_summary(summary_rows(sweep, cells), Path(args.runs_dir) / sweep.name)
     print(md.read_text())

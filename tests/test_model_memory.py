@@ -57,3 +57,14 @@ def test_capacity_overflow_drops_the_oldest() -> None:
     torch.testing.assert_close(memory.slots[0], H[0, 4:])
     memory.slots.sum().backward()
     assert H.grad[0, :4].abs().sum() == 0 and (H.grad[0, 4:] == 1).all()
+
+
+def test_thresholds_per_window_equal_one_call_per_window() -> None:
+    # The same slow motion (2.5 cm, 2 mrad a frame) under the paper's KITTI and TUM thresholds.
+    motion = motions([0.025] * 8, [0.002] * 8).expand(2, -1, -1, -1)
+    kitti, tum = (0.005, 0.6), (0.01, 0.01)
+    both = select(motion, torch.tensor([kitti[0], tum[0]]), torch.tensor([kitti[1], tum[1]]))
+    assert both[0].tolist() == select(motion[:1], *kitti)[0].tolist()
+    assert both[1].tolist() == select(motion[:1], *tum)[0].tolist()
+    assert both[0].nonzero().flatten().tolist() == [0, 3, 6]  # rotation reaches 5 mrad every 3rd frame
+    assert both[1].tolist() == [True] * 8  # 2.5 cm > 1 cm every frame

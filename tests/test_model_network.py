@@ -5,7 +5,9 @@ import torch
 
 from dvo.errors import ConfigError
 from dvo.geometry import integrate, pose_from_vec
+from dvo.lit.vo_module import VOModule
 from dvo.model import AdaptiveMemoryVO, Mode
+from dvo.model import network as network_module
 from dvo.model import refining as refining_module
 
 TINY = 1 / 16
@@ -115,3 +117,27 @@ def test_bad_options(kwargs: dict) -> None:
 def test_rejects_single_frame() -> None:
     with pytest.raises(ValueError, match="T >= 2"):
         AdaptiveMemoryVO(width=TINY)(torch.rand(1, 1, 3, 64, 64))
+
+
+def test_memory_thresholds_per_dataset_in_training_and_evaluation(monkeypatch: pytest.MonkeyPatch) -> None:
+    seen = []
+    real_select = network_module.select
+    def recording_select(motion, theta_rot, theta_trans, rule):
+        seen.append((theta_rot, theta_trans))
+        return real_select(motion, theta_rot, theta_trans, rule)
+
+    monkeypatch.setattr(network_module, "select", recording_select)
+    module = VOModule(AdaptiveMemoryVO(width=1 / 16, theta_rot=0.005, theta_trans=0.6),
+                      memory_thresholds={"tum": [0.01, 0.01]})
+    T = 4
+    images = torch.randint(0, 256, (2, T, 3, 64, 64), dtype=torch.uint8).float() / 255
+    poses = torch.eye(4).repeat(2, T, 1, 1)
+    module.model_step({"images": images, "poses": poses, "rel_poses": poses[:, 1:], "dataset": ["kitti", "tum"]})
+    rot, trans = seen[-1]
+    assert rot.tolist() == pytest.approx([0.005, 0.01]) and trans.tolist() == pytest.approx([0.6, 0.01])
+    module.predict_sequence(images[0], seq_len=T, dataset="tum")
+    assert seen[-1] == (0.01, 0.01)
+    module.predict_sequence(images[0], seq_len=T, dataset="kitti")  # not named: the network's own
+    assert seen[-1] == (0.005, 0.6)
+    with pytest.raises(ConfigError, match=r"memory_thresholds\['tum'\]"):
+        VOModule(AdaptiveMemoryVO(width=1 / 16), memory_thresholds={"tum": [0.01]})

@@ -112,7 +112,7 @@ def evaluate_sequences(
             for batch in loader:
                 batch = module.transfer_batch_to_device(batch, module.device, index)
                 batch = module.on_after_batch_transfer(batch, index)
-                est = module.predict_sequence(batch["images"][0], seq_len)
+                est = module.predict_sequence(batch["images"][0], seq_len, batch["dataset"][0])
                 gt, stamps = batch["poses"][0], batch["timestamps"][0]
                 metrics.update(est, gt, stamps, batch["sequence"][0], batch["dataset"][0])
     return metrics.compute()

@@ -18,6 +18,7 @@ from lightning.pytorch.loggers import WandbLogger
 from torch import nn
 
 from dvo.data.augment import Augmentation
+from dvo.errors import ConfigError
 from dvo.lit.evaluation import SequenceMetrics
 from dvo.lit.optim import OptimConfig
 from dvo.model.losses import vo_loss
@@ -31,6 +32,13 @@ PAPER_ROTATION_WEIGHT = {"kitti": 100.0, "tum": 1.0}
 warnings.filterwarnings("ignore", message=r"Attribute '(network|augmentation)' is an instance of `nn.Module`")
 PAPER_SEQ_LEN = 11  # frames per window in the paper's training and testing
 _STEP_SEED_STRIDE = 1_000_003  # augmentation seed of a step: seed * stride + step
+
+
+def _thresholds(dataset: str, value: list[float]) -> tuple[float, float]:
+    """`memory_thresholds[dataset]` checked: two non-negative numbers."""
+    if len(value) != 2 or min(value) < 0:
+        raise ConfigError(f"memory_thresholds[{dataset!r}] must be [theta_rot, theta_trans] >= 0, got {value}")
+    return float(value[0]), float(value[1])
 
 
 class NonFiniteLossError(RuntimeError):
@@ -47,6 +55,9 @@ class VOModule(L.LightningModule):
         network: the network (injected; `dvo.model.network.AdaptiveMemoryVO`).
         augmentation: device-side augmentation of training batches (also converts uint8 to float).
         rotation_weight: k per dataset name (`batch["dataset"]`); paper: KITTI 100, TUM 1.
+        memory_thresholds: [theta_rot (rad), theta_trans (m)] of the memory selection per dataset name,
+            for runs that mix datasets (paper: KITTI [0.005, 0.6], TUM [0.01, 0.01]); a dataset not named
+            uses the network's `theta_rot`, `theta_trans`. Applied in training and in every evaluation.
         lr: initial learning rate (paper 1e-4).
         betas: Adam betas (paper 0.9, 0.99).
         weight_decay: Adam weight decay (paper 4e-4).
@@ -61,6 +72,7 @@ class VOModule(L.LightningModule):
         network: AdaptiveMemoryVO,
         augmentation: Augmentation | None = None,
         rotation_weight: dict[str, float] | None = None,
+        memory_thresholds: dict[str, list[float]] | None = None,
         lr: float = 1e-4,
         betas: tuple[float, float] = (0.9, 0.99),
         weight_decay: float = 4e-4,
@@ -75,6 +87,7 @@ class VOModule(L.LightningModule):
         self.network = network
         self.augmentation = augmentation if augmentation is not None else Augmentation()
         self.rotation_weight = dict(PAPER_ROTATION_WEIGHT if rotation_weight is None else rotation_weight)
+        self.memory_thresholds = {name: _thresholds(name, value) for name, value in (memory_thresholds or {}).items()}
         self.optim = OptimConfig(lr, betas, weight_decay, decay_every, decay)
         self.metrics = nn.ModuleDict({split: SequenceMetrics() for split in ("val", "test")})
 
@@ -104,11 +117,20 @@ class VOModule(L.LightningModule):
             raise KeyError(f"no rotation weight for dataset(s) {missing}; set model.rotation_weight")
         return torch.tensor([self.rotation_weight[d] for d in datasets], device=self.device)
 
+    def thresholds(self, dataset: str) -> tuple[float, float]:
+        """(theta_rot, theta_trans) of the memory selection on a sequence of `dataset`."""
+        return self.memory_thresholds.get(dataset, (self.network.theta_rot, self.network.theta_trans))
+
+    def _batch_thresholds(self, datasets: list[str]) -> tuple[torch.Tensor, torch.Tensor]:
+        """(B,) theta_rot and (B,) theta_trans of each sample from its dataset name."""
+        values = torch.tensor([self.thresholds(d) for d in datasets], device=self.device)
+        return values[:, 0], values[:, 1]
+
     # ---------------------------------------------------------------------------------- steps
     def model_step(self, batch: dict[str, Any]) -> dict[str, torch.Tensor]:
         """Losses of a batch of windows: images (B,T,3,H,W) float, poses (B,T,4,4), rel_poses (B,T-1,4,4)."""
         motion = batch["rel_poses"] if self.network.memory_motion == "gt" else None
-        out = self.network(batch["images"], motion=motion)
+        out = self.network(batch["images"], motion=motion, thresholds=self._batch_thresholds(batch["dataset"]))
         with torch.autocast(device_type=self.device.type, enabled=False):  # losses in float32
             return vo_loss(out, batch["rel_poses"].float(), batch["poses"].float(), self._k(batch["dataset"]))
 
@@ -128,7 +150,7 @@ class VOModule(L.LightningModule):
 
     def _sequence_step(self, batch: dict[str, Any], split: str) -> None:
         """One whole sequence: images (1,N,3,H,W), poses (1,N,4,4), timestamps (1,N)."""
-        est = self.predict_sequence(batch["images"][0])
+        est = self.predict_sequence(batch["images"][0], dataset=batch["dataset"][0])
         self.metrics[split].update(
             est, batch["poses"][0], batch["timestamps"][0], sequence=batch["sequence"][0], dataset=batch["dataset"][0]
         )
@@ -140,14 +162,13 @@ class VOModule(L.LightningModule):
         self._sequence_step(batch, "test")
 
     def predict_step(self, batch: dict[str, Any], batch_idx: int) -> dict[str, Any]:
-        return {**{k: batch[k] for k in ("sequence", "dataset", "timestamps")}, "poses": self.predict_sequence(
-            batch["images"][0]
-        )[None]}
+        poses = self.predict_sequence(batch["images"][0], dataset=batch["dataset"][0])
+        return {**{k: batch[k] for k in ("sequence", "dataset", "timestamps")}, "poses": poses[None]}
 
     @torch.no_grad()
-    def predict_sequence(self, frames: torch.Tensor, seq_len: int | None = None) -> torch.Tensor:
-        """Trajectory of a whole sequence with sliding windows: frames (N,3,H,W) float -> poses (N,4,4)."""
-        stream = StreamingVO(self.network, window=seq_len or self.eval_seq_len)
+    def predict_sequence(self, frames: torch.Tensor, seq_len: int | None = None, dataset: str = "") -> torch.Tensor:
+        """Trajectory of a whole sequence of `dataset` with sliding windows: frames (N,3,H,W) float -> poses (N,4,4)."""
+        stream = StreamingVO(self.network, window=seq_len or self.eval_seq_len, thresholds=self.thresholds(dataset))
         return stream.run(frames)
 
     def _log_metrics(self, split: str) -> None:

@@ -43,13 +43,14 @@ class Memory:
     frame: torch.Tensor
 
 
-def select(motion: torch.Tensor, theta_rot: float, theta_trans: float, rule: Rule | str = Rule.OR) -> torch.Tensor:
+def select(motion: torch.Tensor, theta_rot: float | torch.Tensor, theta_trans: float | torch.Tensor,
+           rule: Rule | str = Rule.OR) -> torch.Tensor:
     """Which hidden states enter the memory.
 
     Args:
         motion: (B, T-1, 4, 4) relative poses P_{t-1,t}, t = 1..T-1 (`motion[:, j]` drives H_{j+1}).
-        theta_rot: rotation threshold, radians.
-        theta_trans: translation threshold, metres.
+        theta_rot: rotation threshold, radians: one for all windows or (B,), one per window.
+        theta_trans: translation threshold, metres: one or (B,).
         rule: "or" (either threshold reached) or "and" (both).
 
     Returns:

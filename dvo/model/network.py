@@ -26,6 +26,8 @@ from dvo.model.refining import BetaNorm, FirstGuidance, Refining
 from dvo.model.tracking import Tracking
 
 HEAD_CHANNELS = 256  # hidden channels of the SE(3) heads at width 1
+# (theta_rot rad, theta_trans m) of the memory selection: numbers, or (B,) tensors, one per window.
+Thresholds = tuple[float | torch.Tensor, float | torch.Tensor]
 
 
 class Mode(str, Enum):
@@ -156,17 +158,21 @@ class AdaptiveMemoryVO(nn.Module):
         pairs = torch.cat([images[:, :-1], images[:, 1:]], 2)
         return self.encoder(pairs.flatten(0, 1)).unflatten(0, pairs.shape[:2])
 
-    def forward(self, images: torch.Tensor, motion: torch.Tensor | None = None) -> VOOutput:
+    def forward(self, images: torch.Tensor, motion: torch.Tensor | None = None,
+                thresholds: Thresholds | None = None) -> VOOutput:
         """Poses of a batch of windows.
 
         Args:
             images: (B, T, 3, H, W) in [0, 1], T >= 2.
             motion: (B, T-1, 4, 4) relative poses for the memory selection (used when
                 `memory_motion="gt"`); None uses Tracking's detached predictions.
+            thresholds: (theta_rot, theta_trans) of the memory selection, each a number or (B,), one per
+                window (a batch mixing datasets); None takes the network's `theta_rot`, `theta_trans`.
         """
-        return self.forward_features(self.encode(images), motion)
+        return self.forward_features(self.encode(images), motion, thresholds)
 
-    def forward_features(self, X: torch.Tensor, motion: torch.Tensor | None = None) -> VOOutput:
+    def forward_features(self, X: torch.Tensor, motion: torch.Tensor | None = None,
+                         thresholds: Thresholds | None = None) -> VOOutput:
         """`forward` from encoder features X (B, T-1, C, h, w), as `StreamingVO` calls it."""
         O, rel_vec = self.tracking(X)
         rel_vec = rel_vec.float()
@@ -180,7 +186,8 @@ class AdaptiveMemoryVO(nn.Module):
             motion = rel_poses.detach()
         elif motion.shape != rel_poses.shape:
             raise ValueError(f"motion must have shape {tuple(rel_poses.shape)}, got {tuple(motion.shape)}")
-        stored = select(motion, self.theta_rot, self.theta_trans, self.memory_rule)
+        theta_rot, theta_trans = (self.theta_rot, self.theta_trans) if thresholds is None else thresholds
+        stored = select(motion, theta_rot, theta_trans, self.memory_rule)
         memory = remember(O, stored, self.memory_size)
         abs_vec, alpha, beta = self.refining(X, memory, O[:, 0])
         abs_vec = abs_vec.float()

@@ -37,15 +37,17 @@ class StreamingVO:
         stride: s in 1 .. T-1, frames between window starts; None gives T-1.
         on_window: called after each window with its first frame a, the range of frames it emits and its
             `VOOutput` (batch of one; step t-1 of the window is frame a + t).
+        thresholds: (theta_rot, theta_trans) of the memory selection for this stream (its dataset's);
+            None takes the network's own.
     """
 
     def __init__(self, model: AdaptiveMemoryVO, window: int = 11, stride: int | None = None,
-                 on_window: WindowHook | None = None) -> None:
+                 on_window: WindowHook | None = None, thresholds: tuple[float, float] | None = None) -> None:
         stride = window - 1 if stride is None else stride
         if window < 2 or not 1 <= stride <= window - 1:
             raise ConfigError(f"need window >= 2 and 1 <= stride <= window - 1, got {window}, {stride}")
         self.model, self.window, self.stride = model.eval(), window, stride
-        self.on_window = on_window
+        self.on_window, self.thresholds = on_window, thresholds
         self.reset()
 
     def reset(self) -> None:
@@ -109,7 +111,7 @@ class StreamingVO:
     def _run_window(self, a: int, length: int) -> torch.Tensor:
         """Run the window of `length` frames starting at frame a; emit its frames not emitted yet."""
         steps = torch.arange(a, a + length - 1) % (self.window - 1)  # ring slots of pairs a+1 .. a+length-1
-        out = self.model.forward_features(self._X[steps][None])
+        out = self.model.forward_features(self._X[steps][None], thresholds=self.thresholds)
         T_w_a = self._T_w[a % self.window].to(out.abs_poses.device)
         new = torch.arange(self._emitted, a + length)
         T_w = (T_w_a @ out.abs_poses[0, new - a]).cpu()
