@@ -1,6 +1,7 @@
 """`dvo report`: the paper's tables and plots from run directories and sweeps.
 
     dvo report RUN_OR_SWEEP_DIR ... --out DIR [--baseline DIR] [--baseline-label NAME] [--attention]
+                                          [--plot-seed S]
 
 Inputs are run directories (`runs/<name>/` with `results.json`) or sweep outputs (`runs/<sweep>/summary.csv`,
 whose cells are run directories beside it). Each run or cell is a *method*; `--baseline` adds the outputs of
@@ -12,9 +13,16 @@ Written to `--out` (Markdown tables in `report.md`, each also as CSV):
 * `tum.csv`: translational RPE per TUM-like sequence and Avg, as the paper's TUM table;
 * `sweep-<name>.csv` for each sweep: rows = cells (grid values), columns = sequences + Avg of the main
   metric (t_rel or RPE): the ablation and sequence-length tables;
+* `seeds-<name>.csv` for each sweep with a `seed` (or `seed_everything`) grid column: the cells grouped
+  over seeds, mean and sample standard deviation of each Avg (t_rel, r_rel, RPE, speed correlation);
+* `speed.csv`: a diagnostic, not a metric of the paper: per sequence, the Pearson correlation of the
+  estimated and the true translation length of each frame step (`speed_correlation`). Near 0 means the
+  network predicts a typical speed and ignores the images, whatever its drift; 1 is the baseline's by
+  construction (its scale comes from the ground truth), so it has no row;
 * `trajectory-<seq>.png` (ground truth and every method), `drift_vs_length.png`, `drift_vs_speed.png`
   (KITTI-like sequences, pooled, every method on one figure); with `--attention`, each run's
-  `attention-<run>-{temporal,channel,salience}.png` on its first test sequence.
+  `attention-<run>-{temporal,channel,salience}.png` on its first test sequence. `--plot-seed S` draws only
+  the cells of seed S (and methods without a seed), to keep figures of many seeds readable.
 
 Metrics are the test values of `results.json` (else the last validation). Trajectories are the run's
 `predictions/<seq>.txt`; a run without them gets them predicted from its `last.ckpt` on the test split of
@@ -27,11 +35,13 @@ import argparse
 import csv
 import json
 import math
+import statistics
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import lightning as L
+import torch
 from matplotlib.figure import Figure
 
 from dvo import attention, plots
@@ -49,6 +59,8 @@ MISSING = "-"
 AVG = "Avg"
 SUMMARY_FILE = "summary.csv"  # written by `dvo sweep`
 MAIN_METRIC = {"kitti": "t_rel", "tum": "rpe_trans"}
+SEED_COLUMNS = ("seed", "seed_everything")  # grid columns that name a seed: cells are averaged over them
+SEED_METRICS = ("t_rel", "r_rel", "rpe_trans", "speed_corr")
 PLANE = {"kitti": "xz", "tum": "xy"}
 COLOURS = plots.plt.get_cmap("tab10").colors
 
@@ -221,6 +233,66 @@ def sweep_tables(methods: list[Method]) -> list[Table]:
     return tables
 
 
+def seed_of(method: Method) -> str | None:
+    """The method's seed grid value, or None if its sweep has no seed column."""
+    return next((method.grid[c] for c in SEED_COLUMNS if c in method.grid), None)
+
+
+def seed_tables(methods: list[Method]) -> list[Table]:
+    """Per sweep with a seed column: cells grouped by their other grid values, mean and std of each Avg."""
+    tables = []
+    for sweep in dict.fromkeys(m.sweep for m in methods if m.sweep and seed_of(m) is not None):
+        groups: dict[tuple, list[Method]] = {}
+        for m in methods:
+            if m.sweep == sweep:
+                groups.setdefault(tuple((k, v) for k, v in m.grid.items() if k not in SEED_COLUMNS), []).append(m)
+        rows = []
+        for key, cells in groups.items():
+            row: dict[str, Any] = {**dict(key), "seeds": len(cells)}
+            for metric in SEED_METRICS:
+                sequences = sequences_of(cells, metric)
+                if not sequences:
+                    continue
+                values = [v for m in cells if isinstance(v := average(m, metric, sequences), float)]
+                row[f"{metric} mean"] = statistics.fmean(values) if values else MISSING
+                row[f"{metric} std"] = statistics.stdev(values) if len(values) > 1 else MISSING
+            rows.append(row)
+        tables.append(Table(f"seeds-{sweep}", f"Sweep {sweep} over seeds: mean and std of the Avg", rows))
+    return tables
+
+
+def speed_correlation(gt: Trajectory, estimate: Trajectory) -> float:
+    """Pearson correlation of the estimated and true translation length of each frame step (NaN if either
+    is exactly constant)."""
+    def steps(trajectory: Trajectory) -> torch.Tensor:
+        relative = inverse(trajectory.poses[:-1]) @ trajectory.poses[1:]
+        return relative[:, :3, 3].norm(dim=-1).double()
+
+    pair = torch.stack([steps(gt), steps(estimate)])
+    return float(torch.corrcoef(pair)[0, 1])
+
+
+def add_speed_correlation(methods: list[Method], readers: list[SequenceReader]) -> None:
+    """`speed_corr/<seq>` of every run (not the baseline: its scale is the ground truth's) on `readers`."""
+    for reader in readers:
+        if reader.poses is None:
+            continue
+        gt = relative_to_first(Trajectory(reader.poses, reader.timestamps))
+        for method in methods:
+            if method.run is not None and (estimate := read_estimate(method, reader)) is not None:
+                method.values[f"speed_corr/{reader.name}"] = speed_correlation(gt, estimate)
+
+
+def speed_table(methods: list[Method]) -> Table | None:
+    runs = [m for m in methods if m.run is not None]
+    sequences = sequences_of(runs, "speed_corr")
+    if not sequences:
+        return None
+    rows = [{"Method": m.label, **{s: cell(m, "speed_corr", s) for s in sequences},
+             AVG: average(m, "speed_corr", sequences)} for m in runs]
+    return Table("speed", "Diagnostic: correlation of estimated and true per-frame translation length", rows)
+
+
 # ------------------------------------------------------------------------------------------------- plots
 def relative_to_first(trajectory: Trajectory) -> Trajectory:
     """The trajectory expressed in the frame of its first pose (the origin of the predictions)."""
@@ -313,18 +385,21 @@ def write_plots(methods: list[Method], readers: list[SequenceReader], folder: Pa
 
 # --------------------------------------------------------------------------------------------------- main
 def build_report(paths: list[Path], out: Path, baseline: Path | None = None, baseline_label: str = "baseline",
-                 with_attention: bool = False) -> Path:
+                 with_attention: bool = False, plot_seed: str | None = None) -> Path:
     """Write every table and plot into `out`; returns `out/report.md`."""
     methods = collect(paths)
     if baseline is not None:
         methods.append(baseline_method(baseline, baseline_label))
     out.mkdir(parents=True, exist_ok=True)
-    tables = [t for t in (kitti_table(methods), tum_table(methods)) if t is not None] + sweep_tables(methods)
     runs = [m for m in methods if m.run is not None]
     readers = split_readers(runs[0].run) if runs else []
     for method in runs:
         ensure_predictions(method, readers)
-    pictures = write_plots(methods, readers, out)
+    add_speed_correlation(methods, readers)
+    tables = [t for t in (kitti_table(methods), tum_table(methods), speed_table(methods)) if t is not None]
+    tables += sweep_tables(methods) + seed_tables(methods)
+    plotted = [m for m in methods if plot_seed is None or seed_of(m) in (None, plot_seed)]
+    pictures = write_plots(plotted, readers, out)
     if with_attention:
         for method in runs:
             pictures += list(write_attention(method, readers[0], out).values())
@@ -345,8 +420,9 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--baseline", type=Path, help="output folder of `dvo baseline` to include")
     parser.add_argument("--baseline-label", default="baseline", help="row name of the baseline")
     parser.add_argument("--attention", action="store_true", help="attention and salience pictures of each run")
+    parser.add_argument("--plot-seed", help="plot only the sweep cells of this seed (and methods without one)")
     args = parser.parse_args(argv)
-    report = build_report(args.inputs, args.out, args.baseline, args.baseline_label, args.attention)
+    report = build_report(args.inputs, args.out, args.baseline, args.baseline_label, args.attention, args.plot_seed)
     print(f"dvo report: {report}")
     return 0
 
