@@ -64,6 +64,9 @@ def test_every_table_is_written(report: Path) -> None:
     assert all(float(r["02 t_rel"]) > 0 for r in kitti[:2])  # the cells' drift (validation: `test: false`)
     ablation = _rows(folder / "sweep-ablation.csv")
     assert [r["mode="] for r in ablation] == ["full", "no_temporal"] and {"02", "Avg"} <= set(ablation[0])
+    speed = _rows(folder / "speed.csv")  # the runs only: the baseline's scale is the ground truth's
+    assert [r["Method"] for r in speed] == ["mode=full", "mode=no_temporal"]
+    assert all(-1 <= float(r["02"]) <= 1 for r in speed)
     text = report.read_text()
     assert "KITTI: t_rel" in text and "Sweep ablation" in text
 
