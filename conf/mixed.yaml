@@ -1,7 +1,7 @@
 # KITTI and TUM in one run: windows drawn by dataset weight, each sample carries its dataset so the
-# loss uses its rotation weight k (KITTI 100, TUM 1). Validation reports t_rel/r_rel on the KITTI
-# sequences and RPE on the TUM ones. The memory thresholds are the KITTI ones (one network, one pair
-# of thresholds); override them for TUM-heavy mixes.
+# loss uses its rotation weight k (KITTI 100, TUM 1) and the memory its thresholds (the network's for
+# KITTI, `memory_thresholds` for TUM), in training and evaluation. Validation reports t_rel/r_rel on the
+# KITTI sequences and RPE on the TUM ones.
 seed_everything: 0
 trainer:
   accelerator: auto
@@ -18,6 +18,7 @@ model:
       class_path: dvo.model.network.AdaptiveMemoryVO
       init_args: {mode: full, width: 1.0, theta_rot: 0.005, theta_trans: 0.6}
     rotation_weight: {kitti: 100.0, tum: 1.0}
+    memory_thresholds: {tum: [0.01, 0.01]}  # [theta_rot rad, theta_trans m], the paper's TUM values
 data:
   class_path: dvo.data.datamodules.MixedDataModule
   init_args:
