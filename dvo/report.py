@@ -208,13 +208,18 @@ def kitti_table(methods: list[Method]) -> Table | None:
     return Table("kitti", "KITTI: t_rel (%) and r_rel (deg/100 m) per sequence", rows)
 
 
-def tum_table(methods: list[Method]) -> Table | None:
-    sequences = sequences_of(methods, "rpe_trans")
+def sequence_table(name: str, title: str, methods: list[Method], metric: str) -> Table | None:
+    """Rows = methods, columns = the sequences that have `metric`, and their Avg."""
+    sequences = sequences_of(methods, metric)
     if not sequences:
         return None
-    rows = [{"Method": m.label, **{s: cell(m, "rpe_trans", s) for s in sequences},
-             AVG: average(m, "rpe_trans", sequences)} for m in methods]
-    return Table("tum", "TUM RGB-D: translational RPE (m/s) per sequence", rows)
+    rows = [{"Method": m.label, **{s: cell(m, metric, s) for s in sequences}, AVG: average(m, metric, sequences)}
+            for m in methods]
+    return Table(name, title, rows)
+
+
+def tum_table(methods: list[Method]) -> Table | None:
+    return sequence_table("tum", "TUM RGB-D: translational RPE (m/s) per sequence", methods, "rpe_trans")
 
 
 def sweep_tables(methods: list[Method]) -> list[Table]:
@@ -284,13 +289,8 @@ def add_speed_correlation(methods: list[Method], readers: list[SequenceReader]) 
 
 
 def speed_table(methods: list[Method]) -> Table | None:
-    runs = [m for m in methods if m.run is not None]
-    sequences = sequences_of(runs, "speed_corr")
-    if not sequences:
-        return None
-    rows = [{"Method": m.label, **{s: cell(m, "speed_corr", s) for s in sequences},
-             AVG: average(m, "speed_corr", sequences)} for m in runs]
-    return Table("speed", "Diagnostic: correlation of estimated and true per-frame translation length", rows)
+    return sequence_table("speed", "Diagnostic: correlation of estimated and true per-frame translation length",
+                          [m for m in methods if m.run is not None], "speed_corr")
 
 
 # ------------------------------------------------------------------------------------------------- plots
