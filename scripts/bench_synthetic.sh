@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 DVO=.venv/bin/dvo
 SYN=data/synthetic
-# 1. The ablation (4 modes x 3 seeds) and sequence-length (T = 5, 7, 9 x 3 seeds; T = 11 is the ablation's
+# 1. The ablation (4 modes x 3 seeds) and sequence-length (T = 5, 7, 9 x 2 seeds; T = 11 is the ablation's
 #    full cells) sweeps.
 $DVO sweep conf/sweeps/bench_ablation.yaml --runs-dir runs --jobs 2
 $DVO sweep conf/sweeps/bench_seq_len.yaml --runs-dir runs --jobs 2

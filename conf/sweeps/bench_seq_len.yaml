@@ -1,11 +1,12 @@
 # The paper's sequence-length study (Tables 6-7) on the synthetic benchmark: the full model with 5, 7, 9
-# frames, 3 seeds; the 11-frame cells are bench_ablation-full-seed* (the same configuration and seeds),
-# which `dvo report runs/bench_ablation runs/bench_seq_len` puts in the same tables.
+# frames, seeds 0 and 1 (two, to keep the whole benchmark near two hours on 2 cores); the 11-frame cells
+# are bench_ablation-full-seed* (the same configuration and seeds), which
+# `dvo report runs/bench_ablation runs/bench_seq_len` puts in the same tables.
 name: bench_seq_len
 configs: [conf/bench_synthetic.yaml]
 grid:
   data.init_args.seq_len: [5, 7, 9]
-  seed_everything: [0, 1, 2]
+  seed_everything: [0, 1]
 labels:
   data.init_args.seq_len: T
   seed_everything: seed
