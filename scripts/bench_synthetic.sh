@@ -6,10 +6,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 DVO=.venv/bin/dvo
 SYN=data/synthetic
-# 1. The ablation (4 modes x 3 seeds) and sequence-length (T = 5, 7, 9 x 2 seeds; T = 11 is the ablation's
-#    full cells) sweeps.
-$DVO sweep conf/sweeps/bench_ablation.yaml --runs-dir runs --jobs 2
-$DVO sweep conf/sweeps/bench_seq_len.yaml --runs-dir runs --jobs 2
+# 1. The ablation (4 modes; KITTI layout 3 seeds, TUM layout 2) and sequence-length (T = 5, 7, 9; KITTI
+#    layout 2 seeds, TUM layout 1; T = 11 is the ablation's full cells) sweeps, two cells at a time.
+for sweep in bench_ablation bench_seq_len bench_ablation_tum bench_seq_len_tum; do
+  $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs --jobs 2
+done
 # 2. The classic baseline on the same test sequences (the datasets the preset rendered) ...
 $DVO baseline --dataset kitti --root $SYN/kitti-car-22x200-64x192-seed0-tl0 --sequences 20 21 --patch-size 11 \
   --out runs/baseline/synthetic
@@ -21,4 +22,5 @@ $DVO baseline --dataset kitti --root ../shared/data/kitti/dataset --camera image
 $DVO baseline --dataset tum --root ../shared/data/tum --sequences rgbd_dataset_freiburg1_rpy \
   --out runs/baseline/real-tum
 # 3. The tables and plots.
-$DVO report runs/bench_ablation runs/bench_seq_len --baseline runs/baseline/synthetic --out docs/results
+$DVO report runs/bench_ablation runs/bench_seq_len runs/bench_ablation_tum runs/bench_seq_len_tum \
+  --baseline runs/baseline/synthetic --plot-seed 0 --out docs/results

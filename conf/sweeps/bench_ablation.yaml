@@ -1,5 +1,5 @@
-# The paper's ablation (Table 4) on the synthetic benchmark: 11-frame windows, the same budget, 3 seeds
-# (network initialisation, window order, augmentation; the data are the same).
+# The paper's ablation (Table 4) on the synthetic KITTI-layout benchmark: 11-frame windows, the same
+# budget, 3 seeds (network initialisation, window order, augmentation; the data are the same).
 name: bench_ablation
 configs: [conf/bench_synthetic.yaml]
 grid:

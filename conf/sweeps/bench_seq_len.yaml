@@ -1,7 +1,6 @@
-# The paper's sequence-length study (Tables 6-7) on the synthetic benchmark: the full model with 5, 7, 9
-# frames, seeds 0 and 1 (two, to keep the whole benchmark near two hours on 2 cores); the 11-frame cells
-# are bench_ablation-full-seed* (the same configuration and seeds), which
-# `dvo report runs/bench_ablation runs/bench_seq_len` puts in the same tables.
+# The paper's sequence-length study (Tables 6-7) on the synthetic KITTI-layout benchmark: the full model
+# with 5, 7, 9 frames, seeds 0 and 1; the 11-frame cells are bench_ablation-full-seed0/1 (the same
+# configuration and seeds), which `dvo report runs/bench_ablation runs/bench_seq_len` puts in one report.
 name: bench_seq_len
 configs: [conf/bench_synthetic.yaml]
 grid:
