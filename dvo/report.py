@@ -27,6 +27,8 @@ Written to `--out` (Markdown tables in `report.md`, each also as CSV):
 Metrics are the test values of `results.json` (else the last validation). Trajectories are the run's
 `predictions/<seq>.txt`; a run without them gets them predicted from its `last.ckpt` on the test split of
 its `config.yaml` (paths in it are relative to the directory `dvo fit` ran in, so run the report there).
+Runs may be on different datasets (the benchmark's KITTI- and TUM-layout networks): each is predicted,
+diagnosed and plotted on its own test split.
 """
 
 from __future__ import annotations
@@ -277,15 +279,13 @@ def speed_correlation(gt: Trajectory, estimate: Trajectory) -> float:
     return float(torch.corrcoef(pair)[0, 1])
 
 
-def add_speed_correlation(methods: list[Method], readers: list[SequenceReader]) -> None:
-    """`speed_corr/<seq>` of every run (not the baseline: its scale is the ground truth's) on `readers`."""
+def add_speed_correlation(method: Method, readers: list[SequenceReader]) -> None:
+    """`speed_corr/<seq>` of a run on its test sequences `readers` (none for the baseline: its scale is the
+    ground truth's)."""
     for reader in readers:
-        if reader.poses is None:
-            continue
-        gt = relative_to_first(Trajectory(reader.poses, reader.timestamps))
-        for method in methods:
-            if method.run is not None and (estimate := read_estimate(method, reader)) is not None:
-                method.values[f"speed_corr/{reader.name}"] = speed_correlation(gt, estimate)
+        if reader.poses is not None and (estimate := read_estimate(method, reader)) is not None:
+            gt = relative_to_first(Trajectory(reader.poses, reader.timestamps))
+            method.values[f"speed_corr/{reader.name}"] = speed_correlation(gt, estimate)
 
 
 def speed_table(methods: list[Method]) -> Table | None:
@@ -303,6 +303,18 @@ def split_readers(run: RunDir) -> list[SequenceReader]:
     """The test sequences of a run, from the datamodule of its `config.yaml`."""
     raw = run_config(run.last_checkpoint)
     return instantiate(raw, "data", L.LightningDataModule).sequences("test")
+
+
+def splits_of(runs: list[Method]) -> dict[str, list[SequenceReader]]:
+    """Each run's test sequences by label; runs with the same data configuration share the readers."""
+    by_data: dict[str, list[SequenceReader]] = {}
+    out = {}
+    for method in runs:
+        key = json.dumps(run_config(method.run.last_checkpoint)["data"], sort_keys=True)
+        if key not in by_data:
+            by_data[key] = split_readers(method.run)
+        out[method.label] = by_data[key]
+    return out
 
 
 def ensure_predictions(method: Method, readers: list[SequenceReader]) -> None:
@@ -392,17 +404,18 @@ def build_report(paths: list[Path], out: Path, baseline: Path | None = None, bas
         methods.append(baseline_method(baseline, baseline_label))
     out.mkdir(parents=True, exist_ok=True)
     runs = [m for m in methods if m.run is not None]
-    readers = split_readers(runs[0].run) if runs else []
+    splits = splits_of(runs)  # runs on different datasets (the KITTI and TUM layouts) in one report
     for method in runs:
-        ensure_predictions(method, readers)
-    add_speed_correlation(methods, readers)
+        ensure_predictions(method, splits[method.label])
+        add_speed_correlation(method, splits[method.label])
+    readers = list({(r.dataset, r.name): r for split in splits.values() for r in split}.values())
     tables = [t for t in (kitti_table(methods), tum_table(methods), speed_table(methods)) if t is not None]
     tables += sweep_tables(methods) + seed_tables(methods)
     plotted = [m for m in methods if plot_seed is None or seed_of(m) in (None, plot_seed)]
     pictures = write_plots(plotted, readers, out)
     if with_attention:
         for method in runs:
-            pictures += list(write_attention(method, readers[0], out).values())
+            pictures += list(write_attention(method, splits[method.label][0], out).values())
     lines = ["# dvo report", "", f"Methods: {', '.join(m.label for m in methods)}.", ""]
     for table in tables:
         table.write_csv(out)

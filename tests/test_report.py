@@ -20,21 +20,25 @@ from tests.conftest import DEMO_CONFIG
 FRAMES = 150  # > 100 m of car motion: KITTI drift has segments
 
 
-@pytest.fixture(scope="module")
-def swept(tiny_synthetic: dict[str, str], tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """`runs/ablation/` of `dvo sweep` over mode in (full, no_temporal)."""
-    folder = tmp_path_factory.mktemp("sweep")
-    data = {**tiny_synthetic, "frames": str(FRAMES)}
+def _tiny_sweep(folder: Path, name: str, data: dict[str, str], modes: list[str], extra: tuple[str, ...] = ()) -> Path:
+    """`runs/<name>/` of `dvo sweep` over the network modes, 4 training steps a cell, on `data`."""
     args = [arg for key, value in data.items() for arg in (f"--data.init_args.{key}", value.replace("'", ""))]
     args += ["--data.init_args.seq_len", "5", "--model.init_args.network.init_args.width", "0.0625",
              "--trainer.max_steps", "4", "--trainer.val_check_interval", "4", "--wandb", "false",
-             "--trainer.enable_progress_bar", "false", "--trainer.enable_model_summary", "false"]
-    spec = {"name": "ablation", "configs": [str(DEMO_CONFIG)], "args": args,
-            "grid": {"model.init_args.network.init_args.mode": ["full", "no_temporal"]},
+             "--trainer.enable_progress_bar", "false", "--trainer.enable_model_summary", "false", *extra]
+    spec = {"name": name, "configs": [str(DEMO_CONFIG)], "args": args,
+            "grid": {"model.init_args.network.init_args.mode": modes},
             "labels": {"model.init_args.network.init_args.mode": "mode="}, "test": False}
-    (folder / "ablation.yaml").write_text(yaml.safe_dump(spec))
-    assert sweep([str(folder / "ablation.yaml"), "--runs-dir", str(folder / "runs")]) == 0
-    return folder / "runs" / "ablation"
+    (folder / f"{name}.yaml").write_text(yaml.safe_dump(spec))
+    assert sweep([str(folder / f"{name}.yaml"), "--runs-dir", str(folder / "runs")]) == 0
+    return folder / "runs" / name
+
+
+@pytest.fixture(scope="module")
+def swept(tiny_synthetic: dict[str, str], tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """`runs/ablation/` of `dvo sweep` over mode in (full, no_temporal)."""
+    data = {**tiny_synthetic, "frames": str(FRAMES)}
+    return _tiny_sweep(tmp_path_factory.mktemp("sweep"), "ablation", data, ["full", "no_temporal"])
 
 
 @pytest.fixture(scope="module")
@@ -136,3 +140,22 @@ def test_seed_tables_average_the_cells_over_seeds() -> None:
     assert full["seeds"] == 1 and full["t_rel mean"] == pytest.approx(41.0) and full["t_rel std"] == "-"
     assert "r_rel mean" not in tracking  # no such metric in the cells
     assert seed_tables([Method("run", {}, None, Path("."), sweep="ablation", grid={"": "full"})]) == []
+
+
+@pytest.mark.slow
+def test_runs_on_kitti_and_tum_layouts_in_one_report(tiny_synthetic: dict[str, str], swept: Path,
+                                                     tmp_path: Path) -> None:
+    tum_data = {**tiny_synthetic, "layout": "tum", "motion": "handheld", "frames": "60"}
+    tum = _tiny_sweep(tmp_path, "tum", tum_data, ["full"], ("--monitor", "val/rpe_trans"))
+    folder = build_report([swept, tum], tmp_path / "report").parent
+    kitti_rows, tum_rows = _rows(folder / "kitti.csv"), _rows(folder / "tum.csv")
+    assert [r["Method"] for r in tum_rows] == ["ablation/mode=full", "mode=no_temporal", "tum/mode=full"]
+    assert [r["rgbd_dataset_synth_02"] for r in tum_rows][:2] == ["-", "-"]  # KITTI-layout runs
+    assert float(tum_rows[2]["rgbd_dataset_synth_02"]) > 0  # each run is predicted on its own test split
+    assert kitti_rows[2]["02 t_rel"] == "-"
+    speed = _rows(folder / "speed.csv")
+    assert speed[0]["rgbd_dataset_synth_02"] == "-" and speed[2]["02"] == "-"
+    assert -1 <= float(speed[2]["rgbd_dataset_synth_02"]) <= 1
+    assert (folder / "trajectory-rgbd_dataset_synth_02.png").is_file() and (folder / "trajectory-02.png").is_file()
+    predicted = tum.parent / "tum-mode=full" / "predictions" / "rgbd_dataset_synth_02.txt"
+    assert len([line for line in predicted.read_text().splitlines() if not line.startswith("#")]) == 60
