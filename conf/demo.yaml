@@ -33,8 +33,8 @@ data:
     root: data/synthetic
     layout: kitti
     motion: car
-    sequences: 6
-    frames: 300
+    sequences: 22  # 20 short training sequences: with a few long ones the network memorises them
+    frames: 200
     image_size: [64, 192]
     seed: 0
     val_count: 2
