@@ -6,9 +6,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 DVO=.venv/bin/dvo
 SYN=data/synthetic
-# 1. The ablation (4 modes; KITTI layout 3 seeds, TUM layout 2) and sequence-length (T = 5, 7, 9; KITTI
-#    layout 2 seeds, TUM layout 1; T = 11 is the ablation's full cells) sweeps, two cells at a time.
-for sweep in bench_ablation bench_seq_len bench_ablation_tum bench_seq_len_tum; do
+# 1. The ablation (4 modes; KITTI layout 3 seeds, TUM layout 1) and sequence-length (T = 5, 7, 9; KITTI
+#    layout 2 seeds, TUM layout 1; T = 11 is the ablation's full cells) sweeps, two cells at a time; then
+#    the learning-rate check (two tracking cells with a decaying rate).
+for sweep in bench_ablation bench_seq_len bench_ablation_tum bench_seq_len_tum bench_lr_decay; do
   $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs --jobs 2
 done
 # 2. The classic baseline on the same test sequences (the datasets the preset rendered) ...
@@ -22,5 +23,5 @@ $DVO baseline --dataset kitti --root ../shared/data/kitti/dataset --camera image
 $DVO baseline --dataset tum --root ../shared/data/tum --sequences rgbd_dataset_freiburg1_rpy \
   --out runs/baseline/real-tum
 # 3. The tables and plots.
-$DVO report runs/bench_ablation runs/bench_seq_len runs/bench_ablation_tum runs/bench_seq_len_tum \
+$DVO report runs/bench_ablation runs/bench_seq_len runs/bench_ablation_tum runs/bench_seq_len_tum runs/bench_lr_decay \
   --baseline runs/baseline/synthetic --plot-seed 0 --out docs/results
