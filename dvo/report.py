@@ -154,6 +154,12 @@ def sequences_of(methods: list[Method], metric: str) -> list[str]:
     return sorted({k.split("/", 1)[1] for m in methods for k in m.values if k.startswith(f"{metric}/")})
 
 
+def having(methods: list[Method], metric: str) -> list[Method]:
+    """The methods with a value of `metric` (or a lost track) on some sequence: a table's rows, so that
+    networks of another dataset do not fill it with empty rows."""
+    return [m for m in methods if sequences_of([m], metric) or m.lost & set(sequences_of(methods, metric))]
+
+
 def cell(method: Method, metric: str, sequence: str) -> str | float:
     if sequence in method.lost:
         return LOST
@@ -201,7 +207,7 @@ def kitti_table(methods: list[Method]) -> Table | None:
     if not sequences:
         return None
     rows = []
-    for m in methods:
+    for m in having(methods, "t_rel"):
         row: dict[str, Any] = {"Method": m.label}
         for name in [*sequences, AVG]:
             for metric in ("t_rel", "r_rel"):
@@ -216,7 +222,7 @@ def sequence_table(name: str, title: str, methods: list[Method], metric: str) ->
     if not sequences:
         return None
     rows = [{"Method": m.label, **{s: cell(m, metric, s) for s in sequences}, AVG: average(m, metric, sequences)}
-            for m in methods]
+            for m in having(methods, metric)]
     return Table(name, title, rows)
 
 

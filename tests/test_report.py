@@ -149,10 +149,9 @@ def test_runs_on_kitti_and_tum_layouts_in_one_report(tiny_synthetic: dict[str, s
     tum = _tiny_sweep(tmp_path, "tum", tum_data, ["full"], ("--monitor", "val/rpe_trans"))
     folder = build_report([swept, tum], tmp_path / "report").parent
     kitti_rows, tum_rows = _rows(folder / "kitti.csv"), _rows(folder / "tum.csv")
-    assert [r["Method"] for r in tum_rows] == ["ablation/mode=full", "mode=no_temporal", "tum/mode=full"]
-    assert [r["rgbd_dataset_synth_02"] for r in tum_rows][:2] == ["-", "-"]  # KITTI-layout runs
-    assert float(tum_rows[2]["rgbd_dataset_synth_02"]) > 0  # each run is predicted on its own test split
-    assert kitti_rows[2]["02 t_rel"] == "-"
+    assert [r["Method"] for r in kitti_rows] == ["ablation/mode=full", "mode=no_temporal"]  # rows of its data only
+    assert [r["Method"] for r in tum_rows] == ["tum/mode=full"]
+    assert float(tum_rows[0]["rgbd_dataset_synth_02"]) > 0  # each run is predicted on its own test split
     speed = _rows(folder / "speed.csv")
     assert speed[0]["rgbd_dataset_synth_02"] == "-" and speed[2]["02"] == "-"
     assert -1 <= float(speed[2]["rgbd_dataset_synth_02"]) <= 1
