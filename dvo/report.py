@@ -305,20 +305,16 @@ def relative_to_first(trajectory: Trajectory) -> Trajectory:
     return Trajectory(inverse(trajectory.poses[0]) @ trajectory.poses, trajectory.timestamps)
 
 
-def split_readers(run: RunDir) -> list[SequenceReader]:
-    """The test sequences of a run, from the datamodule of its `config.yaml`."""
-    raw = run_config(run.last_checkpoint)
-    return instantiate(raw, "data", L.LightningDataModule).sequences("test")
-
-
 def splits_of(runs: list[Method]) -> dict[str, list[SequenceReader]]:
-    """Each run's test sequences by label; runs with the same data configuration share the readers."""
+    """Each run's test sequences by label, from the datamodule of its `config.yaml`; runs with the same
+    data configuration share the readers."""
     by_data: dict[str, list[SequenceReader]] = {}
     out = {}
     for method in runs:
-        key = json.dumps(run_config(method.run.last_checkpoint)["data"], sort_keys=True)
+        raw = run_config(method.run.last_checkpoint)
+        key = json.dumps(raw["data"], sort_keys=True)
         if key not in by_data:
-            by_data[key] = split_readers(method.run)
+            by_data[key] = instantiate(raw, "data", L.LightningDataModule).sequences("test")
         out[method.label] = by_data[key]
     return out
 
