@@ -50,7 +50,7 @@ from dvo import attention, plots
 from dvo.data.sequence import SequenceReader
 from dvo.errors import DataError
 from dvo.evaluate import POOLED_LABEL, evaluate_kitti_sequences
-from dvo.geometry import inverse
+from dvo.geometry import inverse, relative_poses
 from dvo.lit.prediction import PREDICTIONS_DIR, file_format
 from dvo.lit.run import RunDir
 from dvo.predict_cli import PIXEL_MAX, instantiate, load_module, predict_reader, run_config, write_prediction
@@ -278,8 +278,7 @@ def speed_correlation(gt: Trajectory, estimate: Trajectory) -> float:
     """Pearson correlation of the estimated and true translation length of each frame step (NaN if either
     is exactly constant)."""
     def steps(trajectory: Trajectory) -> torch.Tensor:
-        relative = inverse(trajectory.poses[:-1]) @ trajectory.poses[1:]
-        return relative[:, :3, 3].norm(dim=-1).double()
+        return relative_poses(trajectory.poses)[:, :3, 3].norm(dim=-1).double()
 
     pair = torch.stack([steps(gt), steps(estimate)])
     return float(torch.corrcoef(pair)[0, 1])
