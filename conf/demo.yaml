@@ -1,5 +1,11 @@
-# The demo preset: synthetic KITTI-layout data, tiny network, CPU, a few minutes on 2 cores.
-# `make demo` trains it; `dvo fit --config conf/demo.yaml` runs it alone.
+# The demo recipe, stage 2 (`make demo` runs both stages; docs/training.md, "Staged training"): the paper's
+# full network (Tracking, Remembering, Refining) on 11-frame windows, started from the weights of stage 1
+# (`conf/stages/demo_pairs.yaml`, Tracking trained on random pairs) with `init_from`. Synthetic
+# KITTI-layout data (40 training sequences of 200 frames, car-like motion, 64x192), width 1/8, CPU.
+# Standardised loss with three equal terms (Tracking's relative poses, Refining's absolute poses, the
+# relative poses implied by consecutive Refining poses); the pretrained tensors learn at 0.3 x lr.
+# Memory: thresholds scaled to the synthetic car (1.22 m per frame; the paper's 0.6 m would store 95 % of
+# the states) so that Remembering keeps about half of them, in 5 slots (docs/model.md, "Remembering").
 seed_everything: 0
 trainer:
   accelerator: cpu
@@ -18,14 +24,25 @@ model:
       init_args:
         mode: full
         width: 0.125
-        memory_size: 11
-        theta_rot: 0.005
-        theta_trans: 0.6
+        batch_norm: true
+        head_norm: none
+        memory_size: 5
+        theta_rot: 0.03
+        theta_trans: 2.5
+    init_from: runs/demo-pairs
+    init_lr_scale: 0.3
+    loss: standardized
+    loss_weights: {local: 1.0, global: 1.0, implied: 1.0}
+    optimizer: adamw
     lr: 1.0e-3
+    weight_decay: 1.0e-4
+    schedule: cosine
+    warmup_steps: 50
+    min_lr_ratio: 0.05
     augmentation:
       class_path: dvo.data.augment.Augmentation
       init_args:
-        flip_p: 0.0
+        flip_p: 0.5
         jitter: true
 data:
   class_path: dvo.data.datamodules.SyntheticDataModule
@@ -33,12 +50,14 @@ data:
     root: data/synthetic
     layout: kitti
     motion: car
-    sequences: 22  # 20 short training sequences: with a few long ones the network memorises them
+    sequences: 42
     frames: 200
     image_size: [64, 192]
     seed: 0
     val_count: 2
     seq_len: 11
     stride: 2
-    batch_size: 4
+    batch_size: 8
     num_workers: 0
+monitor: val/t_rel
+save_every_n_steps: 200

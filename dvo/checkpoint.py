@@ -49,3 +49,51 @@ def load_foreign_checkpoint(path: str | Path) -> dict[str, Any]:
         return torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # torch raises several types for corrupt or pickled-code files
         raise CheckpointError(f"{path}: not a readable weights-only checkpoint ({err})") from err
+
+
+NETWORK_PREFIX = "network."  # the VO module's network in a Lightning checkpoint's state dict
+
+
+def resolve_checkpoint(path: str | Path) -> Path:
+    """A checkpoint file, or a run directory standing for its `checkpoints/last.ckpt`."""
+    path = Path(path)
+    return path / "checkpoints" / "last.ckpt" if path.is_dir() else path
+
+
+def load_network_weights(network: torch.nn.Module, path: str | Path) -> list[str]:
+    """Initialise `network` from the network of another run's checkpoint (`init_from`), in place.
+
+    Unlike resuming, only the weights (and buffers, such as the target statistics) are taken: the
+    optimiser, the step count and the schedule start afresh. Tensors the checkpoint lacks keep their
+    initialisation (for example Refining's, when a `full` network starts from a `tracking` one).
+
+    Args:
+        network: the network to initialise.
+        path: a Lightning checkpoint of `dvo fit` (`network.*` keys) or its run directory.
+
+    Returns:
+        the names of the tensors loaded.
+
+    Raises:
+        CheckpointError: the file is missing or unreadable, holds no network, has tensors the network does
+            not have, or tensors of other shapes; the message names each of them.
+    """
+    path = resolve_checkpoint(path)
+    state = load_foreign_checkpoint(path)
+    weights = {k.removeprefix(NETWORK_PREFIX): v for k, v in state.get("state_dict", {}).items()
+               if k.startswith(NETWORK_PREFIX)}
+    if not weights:
+        raise CheckpointError(f"{path}: no network weights (`network.*` keys of a `dvo fit` checkpoint)")
+    own = network.state_dict()
+    unexpected = sorted(set(weights) - set(own))
+    mismatched = [f"{k} {tuple(v.shape)} in the checkpoint, {tuple(own[k].shape)} in the network"
+                  for k, v in weights.items() if k in own and v.shape != own[k].shape]
+    if unexpected or mismatched:
+        parts = [f"{path}: the checkpoint's network does not fit this one (check width, mode, batch_norm)"]
+        if unexpected:
+            parts.append(f"tensors the network lacks: {', '.join(unexpected)}")
+        if mismatched:
+            parts.append(f"tensors of another shape: {'; '.join(mismatched)}")
+        raise CheckpointError("; ".join(parts))
+    network.load_state_dict(weights, strict=False)
+    return sorted(weights)

@@ -1,10 +1,16 @@
 """`dvo demo` (`make demo`): the main job on the embedded default, end to end on a CPU.
 
-1. Evaluates the untrained network (same seed, same architecture) on the test sequences; the preset's
-   `SyntheticDataModule` renders its KITTI-layout dataset into `data/synthetic/` on first use.
-2. Trains `conf/demo.yaml` (resuming `runs/demo` if it was interrupted).
-3. Evaluates the trained network and prints both drift tables side by side, with the paths of the
-   checkpoint and the trajectory plots.
+1. Evaluates the untrained network (same seed, same architecture, the target statistics of the training
+   split) on the test sequences; the preset's `SyntheticDataModule` renders its KITTI-layout dataset into
+   `data/synthetic/` on first use.
+2. Trains the staged recipe (docs/training.md, "Staged training"): stage 1 `conf/stages/demo_pairs.yaml`
+   (Tracking on random pairs) into `runs/demo-pairs`, stage 2 `conf/demo.yaml` (the full network on
+   windows, initialised from stage 1) into `runs/demo`. An interrupted stage resumes; a finished one is
+   skipped.
+3. Evaluates the trained network, prints the drift and the learning diagnostics (per-frame speed and yaw-rate
+   correlation) side by side, and writes them to `runs/demo/demo.json`:
+   `{"untrained": {"Avg": {...}, "<sequence>": {...}}, "trained": {...}, "wall_s": seconds}`, each entry
+   with `t_rel` (%), `r_rel` (deg/100 m), `speed_corr`, `yaw_corr` (null where not measurable).
 """
 
 from __future__ import annotations
@@ -14,55 +20,83 @@ import json
 import math
 import time
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
 from rich.table import Table
 
 from dvo.lit.cli import lightning_main
 from dvo.lit.run import RunDir
+from dvo.runner import read_results
 
-CONF = Path(__file__).resolve().parents[1] / "conf" / "demo.yaml"
+CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
+CONF = CONF_DIR / "demo.yaml"
+PAIRS_CONF = CONF_DIR / "stages" / "demo_pairs.yaml"
+QUANTITIES = ("t_rel", "r_rel", "speed_corr", "yaw_corr")
+# demo.json's Avg entry: the mean of the sequences (the paper's Avg row) of each quantity.
+AVERAGE_KEYS = {"t_rel": "test/t_rel_avg", "r_rel": "test/r_rel_avg", "speed_corr": "test/speed_corr",
+                "yaw_corr": "test/yaw_corr"}
 
 
-def _test_metrics(run: RunDir) -> dict[str, float]:
-    return json.loads(run.results.read_text()).get("test", {}) if run.results.is_file() else {}
+def _number(value: Any) -> float | None:
+    """A finite number, else None (JSON null)."""
+    return None if value is None or not math.isfinite(value) else float(value)
 
 
-def _table(untrained: dict[str, float], trained: dict[str, float]) -> Table:
-    sequences = sorted({k.split("/")[-1] for k in trained if k.startswith("test/t_rel/")})
-    table = Table(title="KITTI drift on the synthetic test sequences (untrained vs trained)")
-    table.add_column("sequence")
-    for column in ("t_rel % untrained", "t_rel % trained", "r_rel deg/100m untrained", "r_rel deg/100m trained"):
-        table.add_column(column, justify="right")
-
-    def cell(metrics: dict[str, float], key: str) -> str:
-        return f"{metrics.get(key, math.nan):.2f}"
-
+def summary(test: dict[str, float]) -> dict[str, dict[str, float | None]]:
+    """demo.json's entry of one network from its `results.json` test values."""
+    sequences = sorted({k.split("/")[-1] for k in test if k.startswith("test/t_rel/")})
+    out = {"Avg": {q: _number(test.get(key)) for q, key in AVERAGE_KEYS.items()}}
     for seq in sequences:
-        table.add_row(seq, *(cell(m, f"test/{q}/{seq}") for q in ("t_rel", "r_rel") for m in (untrained, trained)))
-    for label, suffix in (("Avg (mean of sequences)", "_avg"), ("Pooled (all segments)", "")):
-        table.add_row(label, *(cell(m, f"test/{q}{suffix}") for q in ("t_rel", "r_rel") for m in (untrained, trained)))
+        out[seq] = {q: _number(test.get(f"test/{q}/{seq}")) for q in QUANTITIES}
+    return out
+
+
+def _table(untrained: dict[str, dict], trained: dict[str, dict]) -> Table:
+    table = Table(title="The synthetic test sequences: KITTI drift and per-frame motion (untrained vs trained)")
+    table.add_column("sequence")
+    for q, unit in zip(QUANTITIES, ("%", "deg/100m", "", ""), strict=True):
+        for label in ("untrained", "trained"):
+            table.add_column(f"{q} {unit} {label}".replace("  ", " "), justify="right")
+
+    def cell(entry: dict[str, float | None], q: str) -> str:
+        value = entry.get(q)
+        return "-" if value is None else f"{value:.2f}"
+
+    for name in [k for k in trained if k != "Avg"] + ["Avg"]:
+        table.add_row("Avg (mean of sequences)" if name == "Avg" else name,
+                      *(cell(m.get(name, {}), q) for q in QUANTITIES for m in (untrained, trained)))
     return table
 
 
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="dvo demo", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--config", default=str(CONF), help="the preset to train")
+    parser.add_argument("--config", default=str(CONF), help="the preset of the last stage (the full network)")
+    parser.add_argument("--pairs-config", default=str(PAIRS_CONF), help="the preset of stage 1 (Tracking on pairs)")
     parser.add_argument("--runs-dir", default="runs")
     args, extra = parser.parse_known_args(argv)
     console = Console()
     start = time.perf_counter()
-    common = ["--config", args.config, "--runs_dir", args.runs_dir, *extra]
-    untrained, trained = RunDir(Path(args.runs_dir) / "demo-untrained"), RunDir(Path(args.runs_dir) / "demo")
-    console.print("[bold]1/3[/] evaluating the untrained network (renders the synthetic data on first use)")
-    lightning_main(["test", *common, "--name", untrained.name, "--wandb", "false"])
-    console.print("[bold]2/3[/] training (interrupted? the same command resumes)")
-    lightning_main(["fit", *common, "--name", trained.name])
-    console.print("[bold]3/3[/] evaluating the trained network")
-    lightning_main(["test", *common, "--name", trained.name, "--ckpt_path", str(trained.last_checkpoint)])
-    console.print(_table(_test_metrics(untrained), _test_metrics(trained)))
+    runs = Path(args.runs_dir)
+    untrained, pairs, trained = (RunDir(runs / name) for name in ("demo-untrained", "demo-pairs", "demo"))
+    common = ["--runs_dir", args.runs_dir, *extra]
+    final = ["--config", args.config, *common]
+    console.print("[bold]1/4[/] evaluating the untrained network (renders the synthetic data on first use)")
+    lightning_main(["test", *final, "--name", untrained.name, "--wandb", "false"])
+    console.print("[bold]2/4[/] stage 1: Tracking on random pairs (interrupted? the same command resumes)")
+    lightning_main(["fit", "--config", args.pairs_config, *common, "--name", pairs.name])
+    console.print("[bold]3/4[/] stage 2: the full network on windows, from stage 1's weights")
+    lightning_main(["fit", *final, "--name", trained.name, "--model.init_args.init_from", str(pairs.root)])
+    console.print("[bold]4/4[/] evaluating the trained network")
+    lightning_main(["test", *final, "--name", trained.name, "--ckpt_path", str(trained.last_checkpoint)])
+    result = {"untrained": summary(read_results(untrained).get("test", {})),
+              "trained": summary(read_results(trained).get("test", {}))}
+    console.print(_table(result["untrained"], result["trained"]))
+    result["wall_s"] = round(time.perf_counter() - start, 1)
+    (trained.root / "demo.json").write_text(json.dumps(result, indent=2) + "\n")
+    console.print(f"results: {trained.root / 'demo.json'}")
     console.print(f"checkpoint: {trained.last_checkpoint}")
     console.print(f"trajectory plots: {trained.root / 'plots'}")
     console.print(f"logs: {trained.root / 'csv'} (CSV), {trained.root / 'wandb'} (wandb offline; `wandb sync` later)")
-    console.print(f"wall time: {time.perf_counter() - start:.0f} s")
+    console.print(f"wall time: {result['wall_s']:.0f} s")
     return 0

@@ -2,23 +2,29 @@
 
 Line i of the split file (1 = train, 2 = val) belongs to pair i + 1; a list whose length differs from
 the number of pairs on disk is an error that says both counts. `.flo` is the Middlebury format: float32
-202021.25 ("PIEH"), int32 width, int32 height, then H x W interleaved (u, v) float32.
+202021.25 ("PIEH"), int32 width, int32 height, then H x W interleaved (u, v) float32. The writers
+(`write_flo`, `write_pair`, `write_split`) produce this layout, e.g. for `dvo synth --flow`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from dvo.data.images import read_rgb
+from dvo.data.images import read_rgb, write_rgb
 from dvo.errors import DataError, FormatError
 
 FLO_MAGIC = 202021.25
 FLO_HEADER_BYTES = 12
 SPLIT_FILE = "FlyingChairs_train_val.txt"
 SPLIT_CODES = {"train": 1, "val": 2}
+DATA_DIR = "data"
+IMAGE_SUFFIXES = ("_img1.ppm", "_img2.ppm")
+FLOW_SUFFIX = "_flow.flo"
+PAIR_DIGITS = 5  # pair names 00001 ... 99999, in the order of the split file's lines
 _MAX_FLO_SIDE = 1 << 16  # larger sides are a corrupt header, not an image
 
 
@@ -51,6 +57,27 @@ def write_flo(path: str | Path, flow: np.ndarray) -> None:
     Path(path).write_bytes(header + flow.tobytes())
 
 
+def pair_paths(root: str | Path, number: int) -> tuple[Path, Path, Path]:
+    """(img1, img2, flow) paths of pair `number` (1-based, the split file's line) under `root`."""
+    if not 0 < number < 10**PAIR_DIGITS:
+        raise ValueError(f"pair numbers run from 1 to {10**PAIR_DIGITS - 1}, got {number}")
+    data, stem = Path(root) / DATA_DIR, f"{number:0{PAIR_DIGITS}d}"
+    return data / f"{stem}{IMAGE_SUFFIXES[0]}", data / f"{stem}{IMAGE_SUFFIXES[1]}", data / f"{stem}{FLOW_SUFFIX}"
+
+
+def write_pair(root: str | Path, number: int, image_1: np.ndarray, image_2: np.ndarray, flow: np.ndarray) -> None:
+    """Write pair `number`: RGB uint8 (H, W, 3) images and their (H, W, 2) flow, creating `root/data`."""
+    first, second, flow_file = pair_paths(root, number)
+    write_rgb(first, image_1)
+    write_rgb(second, image_2)
+    write_flo(flow_file, flow)
+
+
+def write_split(root: str | Path, codes: Sequence[int]) -> None:
+    """Write the split file of `root`: one code (1 train, 2 val) per pair, in pair order."""
+    Path(root, SPLIT_FILE).write_text("".join(f"{code}\n" for code in codes))
+
+
 def read_split(path: Path) -> np.ndarray:
     """(N,) int codes of the split file (1 train, 2 val)."""
     if not path.is_file():
@@ -66,14 +93,14 @@ def read_split(path: Path) -> np.ndarray:
 def list_pairs(root: str | Path, split: str) -> list[tuple[Path, Path, Path]]:
     """(img1, img2, flow) paths of `split` ("train", "val" or "all") under the `FlyingChairs_release` root."""
     root = Path(root)
-    data = root / "data"
-    firsts = sorted(data.glob("*_img1.ppm"))
+    data = root / DATA_DIR
+    firsts = sorted(data.glob(f"*{IMAGE_SUFFIXES[0]}"))
     if not firsts:
         raise DataError(f"{data}: no FlyingChairs pairs (*_img1.ppm)")
     pairs = []
     for first in firsts:
-        stem = first.name.removesuffix("_img1.ppm")
-        pair = (first, data / f"{stem}_img2.ppm", data / f"{stem}_flow.flo")
+        stem = first.name.removesuffix(IMAGE_SUFFIXES[0])
+        pair = (first, data / f"{stem}{IMAGE_SUFFIXES[1]}", data / f"{stem}{FLOW_SUFFIX}")
         for part in pair[1:]:
             if not part.is_file():
                 raise DataError(f"{part}: missing (pair {stem})")
@@ -112,4 +139,4 @@ class ChairsDataset(torch.utils.data.Dataset):
                             f"flow {flow.shape[:2]})")
         images = torch.from_numpy(np.stack([image_1, image_2])).permute(0, 3, 1, 2).contiguous()
         return {"images": images, "flow": torch.from_numpy(flow).permute(2, 0, 1).contiguous(),
-                "name": first.name.removesuffix("_img1.ppm"), "dataset": "chairs"}
+                "name": first.name.removesuffix(IMAGE_SUFFIXES[0]), "dataset": "chairs"}

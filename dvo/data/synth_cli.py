@@ -1,7 +1,13 @@
-"""`dvo synth`: render a synthetic dataset in the KITTI or TUM layout.
+"""`dvo synth`: render a synthetic dataset in the KITTI or TUM layout, or flow pairs in the FlyingChairs one.
 
     dvo synth --out data/synthetic/kitti --layout kitti --sequences 3 --frames 300 --size 64x192 \\
         --seed 0 --motion car [--textureless-fraction 0.1]
+    dvo synth --flow --out data/synthetic/chairs --pairs 1000 --size 384x512 --seed 0 --motion car \\
+        [--gap 2] [--force]
+
+`--flow` writes `data/NNNNN_img1.ppm`, `_img2.ppm`, `_flow.flo` (exact flow) and
+`FlyingChairs_train_val.txt` (the last 10 % val) instead of sequences; `--layout`, `--sequences` and
+`--frames` do not apply to it. It refuses a non-empty `--out` unless `--force`, and deletes nothing.
 """
 
 from __future__ import annotations
@@ -10,7 +16,10 @@ import argparse
 import time
 
 from dvo.data.images import parse_size
-from dvo.data.synthetic import LAYOUTS, MOTIONS, generate
+from dvo.data.synthetic import LAYOUTS, MOTIONS, generate, generate_flow
+from dvo.errors import ConfigError
+
+DEFAULT_PAIRS = 100
 
 
 def _fraction(text: str) -> float:
@@ -39,11 +48,29 @@ def build_parser() -> argparse.ArgumentParser:
                         help="car: street scene, 10 Hz; handheld: room, 30 Hz, abrupt jumps")
     parser.add_argument("--textureless-fraction", type=_fraction, default=0.0,
                         help="share of each sequence (one stretch) rendered in flat colours")
+    flow = parser.add_argument_group("flow pairs (FlyingChairs layout)")
+    flow.add_argument("--flow", action="store_true", help="write image pairs with their exact optical flow")
+    flow.add_argument("--pairs", type=_positive, default=DEFAULT_PAIRS, help="number of pairs")
+    flow.add_argument("--gap", type=_positive, default=1, help="frames between the two images of a pair")
+    flow.add_argument("--force", action="store_true", help="write into a non-empty --out")
     return parser
+
+
+def _flow(args: argparse.Namespace) -> None:
+    if args.textureless_fraction:
+        raise ConfigError("--textureless-fraction applies to sequences, not to --flow pairs")
+    start = time.perf_counter()
+    summary = generate_flow(args.out, args.pairs, args.size, args.seed, args.motion, args.gap, args.force)
+    print(f"dvo synth: wrote {summary.pairs} flow pairs ({summary.pairs - summary.val} train, {summary.val} val; "
+          f"{summary.skipped} skipped) of {args.size[0]}x{args.size[1]} to {args.out}, flow mean "
+          f"{summary.mean_flow:.1f} px, max {summary.max_flow:.1f} px, in {time.perf_counter() - start:.1f} s")
 
 
 def main(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
+    if args.flow:
+        _flow(args)
+        return 0
     start = time.perf_counter()
     folders = generate(args.out, args.layout, args.sequences, args.frames, args.size, args.seed, args.motion,
                        args.textureless_fraction)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from pathlib import Path
 from typing import Any
 
@@ -52,9 +53,27 @@ class LastCheckpoint(L.Callback):
         self._save(trainer)
 
 
+# The learning criterion of `time_to_accuracy`: both per-frame correlations on the validation sequences.
+ACCURACY_KEYS = ("val/speed_corr", "val/yaw_corr")
+ACCURACY_TARGET = 0.9
+
+
 class ResultsCallback(L.Callback):
-    """Writes `results.json` in the run directory: `fit` (status, step, last validation values) and
-    `test` (the test values). Sweeps and `dvo tune` read it to know which runs are finished."""
+    """Writes `results.json` in the run directory: `fit` (status, step, last validation values,
+    `time_to_accuracy`) and `test` (the test values). Sweeps and `dvo tune` read it to know which runs are
+    finished.
+
+    `time_to_accuracy` is `{"step", "seconds"}` of the first validation during this launch of `fit` at which
+    both `ACCURACY_KEYS` reached `ACCURACY_TARGET` (seconds of training since the launch, validations
+    included), or null if none did.
+    """
+
+    def __init__(self) -> None:
+        self._start = time.perf_counter()
+        self._reached: dict[str, float] | None = None
+
+    def on_fit_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        self._start, self._reached = time.perf_counter(), None
 
     def _update(self, trainer: L.Trainer, key: str, values: dict[str, Any]) -> None:
         if not trainer.is_global_zero:
@@ -69,7 +88,8 @@ class ResultsCallback(L.Callback):
     def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         finished = not trainer.interrupted and (trainer.max_steps < 0 or trainer.global_step >= trainer.max_steps)
         status = "finished" if finished else "stopped"
-        values = {"status": status, "global_step": trainer.global_step, "val": _split_metrics(trainer, "val/")}
+        values = {"status": status, "global_step": trainer.global_step, "val": _split_metrics(trainer, "val/"),
+                  "time_to_accuracy": self._reached}
         self._update(trainer, "fit", values)
 
     def on_test_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
@@ -78,6 +98,10 @@ class ResultsCallback(L.Callback):
     def on_validation_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if trainer.state.fn == TrainerFn.VALIDATING:  # `dvo validate`, not the validations during fit
             self._update(trainer, "validate", _split_metrics(trainer, "val/"))
+        elif trainer.state.fn == TrainerFn.FITTING and self._reached is None and not trainer.sanity_checking:
+            values = _split_metrics(trainer, "val/")
+            if all(values.get(k, -math.inf) >= ACCURACY_TARGET for k in ACCURACY_KEYS):
+                self._reached = {"step": trainer.global_step, "seconds": round(time.perf_counter() - self._start, 1)}
 
 
 class _SweepCallback(L.Callback):

@@ -5,12 +5,15 @@ KITTI-like sequences, TUM RPE for TUM-like ones; ATE for both) and flattens the 
 for the loggers: `t_rel`, `r_rel` (pooled over all segments, as the KITTI server), `t_rel_avg`,
 `r_rel_avg` (plain mean of sequences, the paper's Avg row), `t_rel/<seq>`, `r_rel/<seq>`, `rpe_trans`,
 `rpe_rot` (and per sequence), `ate` (RMSE over the positions of all sequences: with KITTI- and
-TUM-like data mixed, read the per-sequence `ate/<seq>`). Keys of a dataset that saw no sequence are
-left out.
+TUM-like data mixed, read the per-sequence `ate/<seq>`), and the learning diagnostics of
+`dvo.metrics.motion` for every sequence: `speed_corr/<seq>`, `yaw_corr/<seq>` and their means over the
+sequences `speed_corr`, `yaw_corr` (a warning names a sequence whose estimate is nearly constant).
+Keys of a dataset that saw no sequence are left out.
 """
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager, nullcontext
@@ -23,6 +26,7 @@ from torch import nn
 from dvo.geometry import AlignMode
 from dvo.metrics.ate import AbsoluteTrajectoryError
 from dvo.metrics.kitti import KittiDrift
+from dvo.metrics.motion import is_constant, motion_diagnostics
 from dvo.metrics.tum import RelativePoseError
 from dvo.model.network import AdaptiveMemoryVO, Mode
 
@@ -36,6 +40,7 @@ class SequenceMetrics(nn.Module):
         self.rpe = RelativePoseError()
         self.ate = AbsoluteTrajectoryError(align=AlignMode.SE3)
         self.trajectories: dict[str, tuple[torch.Tensor, torch.Tensor]] = {}
+        self.motion: dict[str, dict[str, float]] = {}
 
     def update(
         self, est: torch.Tensor, gt: torch.Tensor, timestamps: torch.Tensor, sequence: str, dataset: str
@@ -48,6 +53,11 @@ class SequenceMetrics(nn.Module):
             self.rpe.update(timestamps, est, timestamps, gt, sequence=sequence)
         self.ate.update(est, gt, sequence=sequence)
         self.trajectories[sequence] = (est.cpu(), gt.cpu())
+        self.motion[sequence] = motion_diagnostics(est.cpu(), gt.cpu())
+        if is_constant(self.motion[sequence]):
+            warnings.warn(f"sequence {sequence}: the estimated per-frame speed is nearly constant (its std is "
+                          f"{self.motion[sequence]['speed_std_ratio']:.3f} of the truth's): the network does not "
+                          f"read the motion from the images", stacklevel=2)
 
     def compute(self) -> dict[str, float]:
         """Every metric is computed on every rank (their DDP sync is collective), also without data."""
@@ -67,12 +77,18 @@ class SequenceMetrics(nn.Module):
         if ate["n_positions"] > 0:
             out["ate"] = ate["ate"]
             out.update({f"ate/{name}": values["ate"] for name, values in ate["per_sequence"].items()})
+        for key in ("speed_corr", "yaw_corr"):
+            values = {name: d[key] for name, d in self.motion.items()}
+            out.update({f"{key}/{name}": v for name, v in values.items()})
+            measured = [v for v in values.values() if not math.isnan(v)]
+            if values:
+                out[key] = sum(measured) / len(measured) if measured else math.nan
         return {k: float(v) for k, v in out.items()}
 
     def reset(self) -> None:
         for metric in (self.kitti, self.rpe, self.ate):
             metric.reset()
-        self.trajectories = {}
+        self.trajectories, self.motion = {}, {}
 
 
 @contextmanager

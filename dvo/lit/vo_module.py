@@ -8,6 +8,7 @@ for KITTI-like sequences, TUM RPE for TUM-like ones, ATE for both) accumulate ov
 
 from __future__ import annotations
 
+import json
 import warnings
 from pathlib import Path
 from typing import Any
@@ -17,12 +18,13 @@ import torch
 from lightning.pytorch.loggers import WandbLogger
 from torch import nn
 
+from dvo.checkpoint import load_network_weights
 from dvo.data.augment import Augmentation
 from dvo.errors import ConfigError
 from dvo.lit.evaluation import SequenceMetrics
 from dvo.lit.optim import OptimConfig
-from dvo.model.losses import vo_loss
-from dvo.model.network import AdaptiveMemoryVO
+from dvo.model.losses import LossKind, LossWeights, Penalty, standardized_loss, vo_loss
+from dvo.model.network import AdaptiveMemoryVO, VOOutput, choice
 from dvo.model.streaming import StreamingVO
 from dvo.plots import save, top_view
 
@@ -46,7 +48,7 @@ class NonFiniteLossError(RuntimeError):
 
 
 class VOModule(L.LightningModule):
-    """Visual odometry training: losses L_local + L_global, Adam, step schedule, trajectory metrics.
+    """Visual odometry training: the standardised or the paper's loss, Adam(W), schedules, trajectory metrics.
 
     The encoder's FlowNetS weights (FlyingChairs pretraining) are an option of the network:
     `network.init_args.encoder_weights`.
@@ -54,15 +56,29 @@ class VOModule(L.LightningModule):
     Args:
         network: the network (injected; `dvo.model.network.AdaptiveMemoryVO`).
         augmentation: device-side augmentation of training batches (also converts uint8 to float).
-        rotation_weight: k per dataset name (`batch["dataset"]`); paper: KITTI 100, TUM 1.
+        loss: "standardized" (default: errors in units of the training split's spread, `dvo.model.losses`)
+            or "paper" (L_local + L_global with plain norms and the rotation weight k).
+        loss_weights: weights {local, global, implied} of the standardised loss's terms (default 1 each).
+        penalty: "mse" or "huber", the standardised loss's penalty.
+        standardize: fit the network's target statistics to the training split when a run starts from
+            scratch (False keeps them as they are: the identity, or those of `init_from`).
+        rotation_weight: k per dataset name (`batch["dataset"]`) of the paper's loss; paper: KITTI 100, TUM 1.
         memory_thresholds: [theta_rot (rad), theta_trans (m)] of the memory selection per dataset name,
             for runs that mix datasets (paper: KITTI [0.005, 0.6], TUM [0.01, 0.01]); a dataset not named
             uses the network's `theta_rot`, `theta_trans`. Applied in training and in every evaluation.
-        lr: initial learning rate (paper 1e-4).
+        lr: peak learning rate (paper 1e-4).
         betas: Adam betas (paper 0.9, 0.99).
-        weight_decay: Adam weight decay (paper 4e-4).
-        decay_every: steps between learning-rate decays (paper 60,000).
+        weight_decay: weight decay (paper 4e-4, coupled: `optimizer: adam`).
+        decay_every: steps between learning-rate decays of the `step` schedule (paper 60,000).
         decay: factor of each decay (paper 0.5).
+        optimizer: "adam" (the paper's) or "adamw" (decoupled weight decay); see `dvo.lit.optim`.
+        schedule: "step" (the paper's) or "cosine" (to `min_lr_ratio * lr` at `trainer.max_steps`).
+        warmup_steps: linear warm-up of the learning rate.
+        min_lr_ratio: final learning rate of the cosine schedule, as a share of `lr`.
+        init_from: a checkpoint of another run (or its run directory) whose network weights initialise this
+            one when it starts training (staged training); unlike `--ckpt_path`, the step count, optimiser and
+            schedule start afresh. Tensors it lacks (new modules) keep their initialisation.
+        init_lr_scale: learning-rate multiplier of the tensors taken from `init_from` (the new ones get `lr`).
         eval_seq_len: window length of the sliding-window evaluation over whole sequences; None takes
             the training windows' length (`datamodule.seq_len`), else 11.
     """
@@ -71,6 +87,10 @@ class VOModule(L.LightningModule):
         self,
         network: AdaptiveMemoryVO,
         augmentation: Augmentation | None = None,
+        loss: str = "standardized",
+        loss_weights: dict[str, float] | None = None,
+        penalty: str = "mse",
+        standardize: bool = True,
         rotation_weight: dict[str, float] | None = None,
         memory_thresholds: dict[str, list[float]] | None = None,
         lr: float = 1e-4,
@@ -78,6 +98,12 @@ class VOModule(L.LightningModule):
         weight_decay: float = 4e-4,
         decay_every: int = 60_000,
         decay: float = 0.5,
+        optimizer: str = "adam",
+        schedule: str = "step",
+        warmup_steps: int = 0,
+        min_lr_ratio: float = 0.0,
+        init_from: str | None = None,
+        init_lr_scale: float = 1.0,
         eval_seq_len: int | None = None,
     ) -> None:
         super().__init__()
@@ -88,8 +114,17 @@ class VOModule(L.LightningModule):
         self.augmentation = augmentation if augmentation is not None else Augmentation()
         self.rotation_weight = dict(PAPER_ROTATION_WEIGHT if rotation_weight is None else rotation_weight)
         self.memory_thresholds = {name: _thresholds(name, value) for name, value in (memory_thresholds or {}).items()}
-        self.optim = OptimConfig(lr, betas, weight_decay, decay_every, decay)
+        self.loss_kind = choice(LossKind, loss, "loss")
+        self.penalty = choice(Penalty, penalty, "penalty")
+        weights = {"local": 1.0, "global": 1.0, "implied": 1.0, **(loss_weights or {})}
+        if set(weights) != {"local", "global", "implied"} or min(weights.values()) < 0:
+            raise ConfigError(f"loss_weights takes non-negative local, global, implied; got {loss_weights}")
+        self.loss_weights = LossWeights(weights["local"], weights["global"], weights["implied"])
+        self.optim = OptimConfig(lr, betas, weight_decay, decay_every, decay, optimizer, schedule, warmup_steps,
+                                 min_lr_ratio)
         self.metrics = nn.ModuleDict({split: SequenceMetrics() for split in ("val", "test")})
+        self._initialised: set[str] = set()  # names of the parameters taken from `init_from`
+        self._occupancy = [0.0, 0.0]  # stored states, steps of the evaluation windows since the last log
 
     @property
     def eval_seq_len(self) -> int:
@@ -98,6 +133,26 @@ class VOModule(L.LightningModule):
             return self.hparams.eval_seq_len
         datamodule = getattr(self._trainer, "datamodule", None) if self._trainer is not None else None
         return getattr(datamodule, "seq_len", PAPER_SEQ_LEN)
+
+    # ---------------------------------------------------------------------------------- setup
+    def setup(self, stage: str) -> None:
+        """`init_from`'s weights (training only), then the target statistics of the training split.
+
+        The statistics are fitted when they are not yet (a run from scratch, or an evaluation of an
+        untrained network); a checkpoint loaded afterwards (resume, `--ckpt_path`) brings its own."""
+        if stage == "fit" and self.hparams.init_from:
+            loaded = set(load_network_weights(self.network, self.hparams.init_from))
+            self._initialised = {f"network.{n}" for n, _ in self.network.named_parameters() if n in loaded}
+        stats = self.network.stats
+        untrained = stage == "fit" or self.trainer.ckpt_path is None
+        if self.hparams.standardize and not bool(stats.fitted) and untrained:
+            datamodule = self.trainer.datamodule
+            readers = datamodule.sequences("train")
+            stats.fit([r.poses for r in readers if r.poses is not None], getattr(datamodule, "skips", [1]))
+        if stage == "fit" and self.trainer.is_global_zero:
+            path = Path(self.trainer.default_root_dir) / "target_stats.json"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(stats.as_dict(), indent=1) + "\n")
 
     # ----------------------------------------------------------------------------------- data
     def on_after_batch_transfer(self, batch: dict[str, Any], dataloader_idx: int) -> dict[str, Any]:
@@ -127,15 +182,19 @@ class VOModule(L.LightningModule):
         return values[:, 0], values[:, 1]
 
     # ---------------------------------------------------------------------------------- steps
-    def model_step(self, batch: dict[str, Any]) -> dict[str, torch.Tensor]:
+    def model_step(self, batch: dict[str, Any]) -> tuple[dict[str, torch.Tensor], VOOutput]:
         """Losses of a batch of windows: images (B,T,3,H,W) float, poses (B,T,4,4), rel_poses (B,T-1,4,4)."""
         motion = batch["rel_poses"] if self.network.memory_motion == "gt" else None
         out = self.network(batch["images"], motion=motion, thresholds=self._batch_thresholds(batch["dataset"]))
+        rel_poses, poses = batch["rel_poses"].float(), batch["poses"].float()
         with torch.autocast(device_type=self.device.type, enabled=False):  # losses in float32
-            return vo_loss(out, batch["rel_poses"].float(), batch["poses"].float(), self._k(batch["dataset"]))
+            if self.loss_kind is LossKind.PAPER:
+                return vo_loss(out, rel_poses, poses, self._k(batch["dataset"])), out
+            return standardized_loss(out, rel_poses, poses, self.network.stats, self.network.mode,
+                                     self.loss_weights, self.penalty), out
 
     def training_step(self, batch: dict[str, Any], batch_idx: int) -> torch.Tensor:
-        losses = self.model_step(batch)
+        losses, out = self.model_step(batch)
         loss = losses["total"]
         bad = not bool(torch.isfinite(loss))
         if self.trainer.strategy.reduce_boolean_decision(bad, all=False):
@@ -144,7 +203,12 @@ class VOModule(L.LightningModule):
                 f"batch {batch_idx}); stopping. The last good checkpoint is kept in checkpoints/last.ckpt."
             )
         B = batch["images"].shape[0]
-        self.log_dict({"train/local": losses["local"], "train/global": losses["global_"]}, batch_size=B)
+        logged = {"train/local": losses["local"], "train/global": losses["global_"]}
+        if "implied" in losses:
+            logged["train/implied"] = losses["implied"]
+        if out.stored is not None:
+            logged["train/memory_occupancy"] = out.stored.float().mean()
+        self.log_dict(logged, batch_size=B)
         self.log("train/loss", loss, batch_size=B, prog_bar=True)
         return loss
 
@@ -168,11 +232,21 @@ class VOModule(L.LightningModule):
     @torch.no_grad()
     def predict_sequence(self, frames: torch.Tensor, seq_len: int | None = None, dataset: str = "") -> torch.Tensor:
         """Trajectory of a whole sequence of `dataset` with sliding windows: frames (N,3,H,W) float -> poses (N,4,4)."""
-        stream = StreamingVO(self.network, window=seq_len or self.eval_seq_len, thresholds=self.thresholds(dataset))
+        stream = StreamingVO(self.network, window=seq_len or self.eval_seq_len, thresholds=self.thresholds(dataset),
+                             on_window=self._count_stored)
         return stream.run(frames)
+
+    def _count_stored(self, start: int, new: range, out: VOOutput) -> None:
+        """Accumulates the memory occupancy (share of hidden states Remembering stored) of evaluation windows."""
+        if out.stored is not None:
+            self._occupancy[0] += float(out.stored.sum())
+            self._occupancy[1] += out.stored.numel()
 
     def _log_metrics(self, split: str) -> None:
         values = self.metrics[split].compute()
+        if self._occupancy[1]:
+            values["memory_occupancy"] = self._occupancy[0] / self._occupancy[1]
+        self._occupancy = [0.0, 0.0]
         self.log_dict({f"{split}/{k}": v for k, v in values.items()}, sync_dist=False)
         self._plot_trajectories(split)
         self.metrics[split].reset()
@@ -198,4 +272,9 @@ class VOModule(L.LightningModule):
         self._log_metrics("test")
 
     def configure_optimizers(self) -> dict[str, Any]:
-        return self.optim.build(self.parameters())
+        """The optimiser over two groups: tensors from `init_from` (lr times `init_lr_scale`) and the rest."""
+        named = list(self.named_parameters())
+        groups = [{"params": [p for n, p in named if n in self._initialised], "lr_scale": self.hparams.init_lr_scale},
+                  {"params": [p for n, p in named if n not in self._initialised]}]
+        total = self.trainer.max_steps if self.trainer.max_steps > 0 else int(self.trainer.estimated_stepping_batches)
+        return self.optim.build([g for g in groups if g["params"]], total)

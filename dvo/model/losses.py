@@ -1,13 +1,25 @@
-"""Losses: the paper's L_local + L_global (Sec. 3.5) and FlowNetS's multi-scale EPE for pretraining."""
+"""Losses: the paper's L_local + L_global (Sec. 3.5), the standardised loss that is the default, and
+FlowNetS's multi-scale EPE for pretraining.
+
+Why two VO losses (docs/model.md, "Loss"): the paper's plain error norms with k = 100 give every sample
+the same gradient size, and on our data rotation outweighs translation about 64:1, mostly from
+sub-pixel pitch and roll wobble; at CPU budgets that network learns a constant. The standardised loss
+divides every component's error by its spread in the training split (`PoseStats`), so translation and
+rotation, relative and absolute poses, weigh by how much they vary.
+"""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
 
 import torch
 import torch.nn.functional as F
 
 from dvo.geometry import inverse, vec_from_pose
 from dvo.model.flownet import DIV_FLOW
-from dvo.model.network import VOOutput
+from dvo.model.network import Mode, VOOutput
+from dvo.model.standardize import PoseStats
 
 # FlowNet's weights of flow2 (finest, H/4) .. flow6 (coarsest, H/64) (Dosovitskiy et al. 2015).
 FLOWNET_SCALE_WEIGHTS = (0.005, 0.01, 0.02, 0.08, 0.32)
@@ -51,6 +63,87 @@ def vo_loss(
     i = torch.arange(1, abs_gt.shape[1] + 1, dtype=abs_gt.dtype, device=abs_gt.device)
     global_ = (pose_error(out.abs_vec, abs_gt, k) / i).sum(1)
     return {"total": (local + global_).mean(), "local": local.mean(), "global_": global_.mean()}
+
+
+class LossKind(str, Enum):
+    """Which VO loss trains the network."""
+
+    STANDARDIZED = "standardized"  # the default: errors in units of the training split's spread
+    PAPER = "paper"  # L_local + L_global with plain norms and rotation weight k (Sec. 3.5)
+
+
+class Penalty(str, Enum):
+    """Penalty of a standardised error."""
+
+    MSE = "mse"
+    HUBER = "huber"  # quadratic below 1 std, linear above
+
+
+@dataclass
+class LossWeights:
+    """Weights of the standardised loss's terms.
+
+    Attributes:
+        local: Tracking's relative poses P_{t-1,t}.
+        global_: the absolute poses P_{0,t} (Refining's; in `tracking` mode, the composed relative poses).
+        implied: the relative poses implied by consecutive absolute poses, `inv(P_{0,t-1}) P_{0,t}`:
+            what a trajectory chained from Refining's output moves per frame (not used in `tracking`
+            mode, where it equals `local`).
+    """
+
+    local: float = 1.0
+    global_: float = 1.0
+    implied: float = 1.0
+
+
+def _penalty(error: torch.Tensor, penalty: Penalty) -> torch.Tensor:
+    """Mean penalty of standardised errors of any shape."""
+    if penalty is Penalty.HUBER:
+        return F.huber_loss(error, torch.zeros_like(error), delta=1.0)
+    return error.square().mean()
+
+
+def standardized_loss(
+    out: VOOutput,
+    rel_poses: torch.Tensor,
+    poses: torch.Tensor,
+    stats: PoseStats,
+    mode: Mode,
+    weights: LossWeights | None = None,
+    penalty: Penalty | str = Penalty.MSE,
+) -> dict[str, torch.Tensor]:
+    """The standardised loss: each pose component's error divided by its spread in the training split.
+
+        L_local   = mean_{t,c} ((p^_{t-1,t} - p_{t-1,t})_c / s^rel_c)^2
+        L_global  = mean_{t,c} ((p^_{0,t} - p_{0,t})_c / s^abs_{t,c})^2
+        L_implied = mean_{t,c} ((inv(P^_{0,t-1}) P^_{0,t} - p_{t-1,t})_c / s^rel_c)^2
+        L         = w_local L_local + w_global L_global + w_implied L_implied
+
+    over pose vectors (translation, axis-angle), with the spreads s of `stats`.
+
+    Args:
+        out: the network's output.
+        rel_poses: (B, T-1, 4, 4) ground-truth `inv(T_{t-1}) @ T_t`.
+        poses: (B, T, 4, 4) ground-truth poses (re-anchored at frame 0).
+        stats: the network's target statistics.
+        mode: the network's mode (`tracking` has no implied term).
+        weights: the terms' weights (default all 1).
+        penalty: "mse" or "huber".
+
+    Returns:
+        dict(total=, local=, global_=, implied=) of scalars.
+    """
+    weights, penalty = weights or LossWeights(), Penalty(penalty)
+    rel_gt = vec_from_pose(rel_poses)
+    abs_gt = vec_from_pose(inverse(poses[:, :1]) @ poses[:, 1:])
+    local = _penalty((out.rel_vec - rel_gt) / stats.rel_std, penalty)
+    global_ = _penalty(stats.abs_z(out.abs_vec) - stats.abs_z(abs_gt), penalty)
+    implied = local.new_zeros(())
+    if mode is not Mode.TRACKING:
+        implied_vec = vec_from_pose(inverse(out.abs_poses[:, :-1]) @ out.abs_poses[:, 1:])
+        implied = _penalty((implied_vec - rel_gt) / stats.rel_std, penalty)
+    total = weights.local * local + weights.global_ * global_ + weights.implied * implied
+    return {"total": total, "local": local, "global_": global_, "implied": implied}
 
 
 def multiscale_epe(

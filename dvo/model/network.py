@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
+from typing import TypeVar
 
 import torch
 from torch import nn
@@ -23,8 +24,10 @@ from dvo.model.encoder import FlowNetEncoder, load_flownet_weights
 from dvo.model.layers import scaled
 from dvo.model.memory import Rule, remember, select
 from dvo.model.refining import BetaNorm, FirstGuidance, Refining
-from dvo.model.tracking import Tracking
+from dvo.model.standardize import PoseStats
+from dvo.model.tracking import HeadNorm, Tracking
 
+E = TypeVar("E", bound=Enum)
 HEAD_CHANNELS = 256  # hidden channels of the SE(3) heads at width 1
 # (theta_rot rad, theta_trans m) of the memory selection: numbers, or (B,) tensors, one per window.
 Thresholds = tuple[float | torch.Tensor, float | torch.Tensor]
@@ -78,7 +81,8 @@ def _fp32(x: torch.Tensor) -> torch.autocast:
     return torch.autocast(device_type=x.device.type, enabled=False)
 
 
-def _choice(enum: type[Enum], value: str, option: str) -> Enum:
+def choice(enum: type[E], value: str, option: str) -> E:
+    """`enum(value)`, or a ConfigError naming `option` and the choices."""
     try:
         return enum(value)
     except ValueError:
@@ -102,7 +106,12 @@ class AdaptiveMemoryVO(nn.Module):
         batch_norm: FlowNetS-BN encoder.
         beta_norm: "softmax" | "sigmoid" | "cosine", see `dvo.model.refining`.
         first_guidance: "tracking" | "zeros", see `dvo.model.refining`.
+        head_norm: "none" | "layer", the normalisation of the SE(3) heads' pooled features, see
+            `dvo.model.tracking.HeadNorm`.
         encoder_weights: FlowNetS checkpoint loaded into the encoder (`load_flownet_weights`), or None.
+
+    The heads predict standardised pose vectors; `stats` (`dvo.model.standardize.PoseStats`, buffers saved
+    with the weights) turns them into metres and radians, so every output is physical.
     """
 
     def __init__(
@@ -117,6 +126,7 @@ class AdaptiveMemoryVO(nn.Module):
         batch_norm: bool = False,
         beta_norm: str = "softmax",
         first_guidance: str = "tracking",
+        head_norm: str = "none",
         encoder_weights: str | None = None,
     ) -> None:
         super().__init__()
@@ -125,23 +135,26 @@ class AdaptiveMemoryVO(nn.Module):
                 f"need width > 0, memory_size >= 1, thresholds >= 0; got width={width}, "
                 f"memory_size={memory_size}, theta_rot={theta_rot}, theta_trans={theta_trans}"
             )
-        self.mode = _choice(Mode, mode, "mode")
-        self.memory_motion = _choice(MemoryMotion, memory_motion, "memory_motion")
-        self.memory_rule = _choice(Rule, memory_rule, "memory_rule")
+        self.mode = choice(Mode, mode, "mode")
+        self.memory_motion = choice(MemoryMotion, memory_motion, "memory_motion")
+        self.memory_rule = choice(Rule, memory_rule, "memory_rule")
         self.memory_size, self.theta_rot, self.theta_trans = memory_size, theta_rot, theta_trans
         self.encoder = FlowNetEncoder(width, batch_norm)
         if encoder_weights is not None:
             load_flownet_weights(self.encoder, encoder_weights)
         C, head = self.encoder.out_channels, scaled(HEAD_CHANNELS, width)
-        self.tracking = Tracking(C, head)
+        head_norm = choice(HeadNorm, head_norm, "head_norm")
+        self.stats = PoseStats()
+        self.tracking = Tracking(C, head, head_norm)
         if self.mode is not Mode.TRACKING:
             self.refining = Refining(
                 C,
                 head,
                 temporal=self.mode is not Mode.NO_TEMPORAL,
                 spatial=self.mode is not Mode.NO_SPATIAL,
-                beta_norm=_choice(BetaNorm, beta_norm, "beta_norm"),
-                first_guidance=_choice(FirstGuidance, first_guidance, "first_guidance"),
+                beta_norm=choice(BetaNorm, beta_norm, "beta_norm"),
+                first_guidance=choice(FirstGuidance, first_guidance, "first_guidance"),
+                head_norm=head_norm,
             )
 
     def encode(self, images: torch.Tensor) -> torch.Tensor:
@@ -174,8 +187,8 @@ class AdaptiveMemoryVO(nn.Module):
     def forward_features(self, X: torch.Tensor, motion: torch.Tensor | None = None,
                          thresholds: Thresholds | None = None) -> VOOutput:
         """`forward` from encoder features X (B, T-1, C, h, w), as `StreamingVO` calls it."""
-        O, rel_vec = self.tracking(X)
-        rel_vec = rel_vec.float()
+        O, z_rel = self.tracking(X)
+        rel_vec = self.stats.rel_from_z(z_rel.float())
         with _fp32(X):
             rel_poses = pose_from_vec(rel_vec)
         if self.mode is Mode.TRACKING:
@@ -189,8 +202,8 @@ class AdaptiveMemoryVO(nn.Module):
         theta_rot, theta_trans = (self.theta_rot, self.theta_trans) if thresholds is None else thresholds
         stored = select(motion, theta_rot, theta_trans, self.memory_rule)
         memory = remember(O, stored, self.memory_size)
-        abs_vec, alpha, beta = self.refining(X, memory, O[:, 0])
-        abs_vec = abs_vec.float()
+        z_abs, alpha, beta = self.refining(X, memory, O[:, 0])
+        abs_vec = self.stats.abs_from_z(z_abs.float())
         identity = torch.eye(4, dtype=abs_vec.dtype, device=abs_vec.device).expand(X.shape[0], 1, 4, 4)
         with _fp32(X):
             abs_poses = torch.cat([identity, pose_from_vec(abs_vec)], 1)

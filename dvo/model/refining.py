@@ -36,7 +36,7 @@ from torch import nn
 from dvo.model.convlstm import ConvLSTMCell
 from dvo.model.layers import conv, init_msra
 from dvo.model.memory import Memory
-from dvo.model.tracking import SE3Head
+from dvo.model.tracking import HeadNorm, SE3Head
 
 COSINE_EPS = 1e-8  # guards the norms of all-zero maps (empty slots, zero guidance)
 
@@ -112,6 +112,7 @@ class Refining(nn.Module):
             re-weighting of X_t stays in both ablations.
         beta_norm: see `BetaNorm`.
         first_guidance: see `FirstGuidance`.
+        head_norm: see `dvo.model.tracking.HeadNorm`.
     """
 
     def __init__(
@@ -122,13 +123,14 @@ class Refining(nn.Module):
         spatial: bool = True,
         beta_norm: BetaNorm | str = BetaNorm.SOFTMAX,
         first_guidance: FirstGuidance | str = FirstGuidance.TRACKING,
+        head_norm: HeadNorm | str = HeadNorm.NONE,
     ) -> None:
         super().__init__()
         self.temporal, self.spatial = temporal, spatial
         self.beta_norm, self.first_guidance = BetaNorm(beta_norm), FirstGuidance(first_guidance)
         self.fuse = nn.Sequential(conv(2 * channels, channels), conv(channels, channels))
         self.U_A = ConvLSTMCell(channels, channels)
-        self.se3 = SE3Head(channels, head_channels)
+        self.se3 = SE3Head(channels, head_channels, head_norm)
         init_msra(self.fuse)
 
     def forward(
@@ -142,7 +144,7 @@ class Refining(nn.Module):
             O_1: (B, C, h, w) Tracking's first output (the first guidance when `first_guidance="tracking"`).
 
         Returns:
-            abs_vec (B, T-1, 6) pose vectors of P_{0,t}; alpha (B, T-1, N); beta (B, T-1, N, C).
+            z_abs (B, T-1, 6) standardised pose vectors of P_{0,t}; alpha (B, T-1, N); beta (B, T-1, N, C).
         """
         G = O_1 if self.first_guidance is FirstGuidance.TRACKING else torch.zeros_like(O_1)
         state, poses, alphas, betas = None, [], [], []

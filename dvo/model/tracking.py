@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from enum import Enum
+
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -13,25 +15,35 @@ POSE_DIM = 6  # translation (m), axis-angle (rad)
 POSE_OUTPUT_GAIN = 0.01  # scales the MSRA init of the last layer: first predictions close to identity
 
 
+class HeadNorm(str, Enum):
+    """Normalisation of the SE(3) head's pooled features before its linear layer.
+
+    `none` (default): the head predicts standardised pose vectors (`dvo.model.standardize`), which are
+    O(1) from the start, so it needs no rescaling. `layer`: layer normalisation without affine (an
+    earlier default, kept to load its checkpoints): it rescales any features to unit variance, so a
+    collapsed trunk still emits a plausible typical speed and hides the collapse (docs/model.md).
+    """
+
+    NONE = "none"
+    LAYER = "layer"
+
+
 class SE3Head(nn.Module):
-    """The SE(3) layer: O (B, C, h, w) -> pose vector (B, 6) = (translation, axis-angle).
+    """The SE(3) layer: O (B, C, h, w) -> standardised pose vector (B, 6) = (translation, axis-angle).
 
-    conv3x3 + LeakyReLU, global average pooling (any image size), layer normalisation (no affine),
-    linear. The pose matrix is `geometry.pose_from_vec` of the vector, the exponential map of SO(3) on
-    the rotation part.
-
-    The normalisation is ours (the paper's supplementary, which details the layers, is not public):
-    pooled ConvLSTM outputs are small (|h| < 1, averaged over the map), so without it the linear layer
-    needs thousands of steps before its output reaches metre-scale translations; with it, a few
-    hundred (docs/model.md).
+    conv3x3 + LeakyReLU, global average pooling (any image size), [layer normalisation], linear. The
+    network maps the vector to metres and radians (`PoseStats`), and the pose matrix is
+    `geometry.pose_from_vec` of that, the exponential map of SO(3) on the rotation part.
 
     Args:
         in_channels: C.
         hidden_channels: channels of the conv.
+        norm: see `HeadNorm`.
     """
 
-    def __init__(self, in_channels: int, hidden_channels: int) -> None:
+    def __init__(self, in_channels: int, hidden_channels: int, norm: HeadNorm | str = HeadNorm.NONE) -> None:
         super().__init__()
+        self.norm = HeadNorm(norm)
         self.conv = nn.Sequential(
             nn.Conv2d(in_channels, hidden_channels, 3, padding=1), nn.LeakyReLU(LEAKY_SLOPE, inplace=True)
         )
@@ -43,7 +55,9 @@ class SE3Head(nn.Module):
     def forward(self, O: torch.Tensor) -> torch.Tensor:
         """(B, C, h, w) -> (B, 6)."""
         pooled = self.conv(O).mean(dim=(2, 3))
-        return self.fc(F.layer_norm(pooled, pooled.shape[-1:]))
+        if self.norm is HeadNorm.LAYER:
+            pooled = F.layer_norm(pooled, pooled.shape[-1:])
+        return self.fc(pooled)
 
 
 class Tracking(nn.Module):
@@ -53,12 +67,13 @@ class Tracking(nn.Module):
         channels: C of X_t, also the hidden channels of U (the Refining's channel attention compares
             channel j of its guidance with channel j of X_t and of the memory, so all three share C).
         head_channels: hidden channels of the SE(3) head.
+        head_norm: see `HeadNorm`.
     """
 
-    def __init__(self, channels: int, head_channels: int) -> None:
+    def __init__(self, channels: int, head_channels: int, head_norm: HeadNorm | str = HeadNorm.NONE) -> None:
         super().__init__()
         self.U = ConvLSTMCell(channels, channels)
-        self.se3 = SE3Head(channels, head_channels)
+        self.se3 = SE3Head(channels, head_channels, head_norm)
 
     def forward(self, X: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Run over a window.
@@ -68,7 +83,7 @@ class Tracking(nn.Module):
 
         Returns:
             O (B, T-1, C, h, w), the outputs O_t (= the hidden states h_t that the memory stores), and
-            rel_vec (B, T-1, 6), the relative pose vectors P_{t-1,t}.
+            z_rel (B, T-1, 6), the standardised relative pose vectors of P_{t-1,t}.
         """
         O, state = [], None
         for X_t in X.unbind(1):
