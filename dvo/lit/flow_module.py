@@ -56,4 +56,4 @@ class FlowModule(L.LightningModule):
         self.log("val/epe", self.val_epe, prog_bar=True, batch_size=batch["images"].shape[0])
 
     def configure_optimizers(self) -> dict[str, Any]:
-        return self.optim.build(self.parameters())
+        return self.optim.build([{"params": list(self.parameters())}], self.trainer.max_steps)
