@@ -1,6 +1,7 @@
 # The demo recipe, stage 2 (`make demo` runs both stages; docs/training.md, "Staged training"): the paper's
 # full network (Tracking, Remembering, Refining) on 11-frame windows, started from the weights of stage 1
-# (`conf/stages/demo_pairs.yaml`, Tracking trained on random pairs) with `init_from`. Synthetic
+# (`conf/stages/demo_pairs.yaml`, Tracking trained on random pairs): `make demo` passes
+# `--model.init_args.init_from runs/demo-pairs`; without it this preset trains from scratch. Synthetic
 # KITTI-layout data (40 training sequences of 200 frames, car-like motion, 64x192), width 1/8, CPU.
 # Standardised loss with three equal terms (Tracking's relative poses, Refining's absolute poses, the
 # relative poses implied by consecutive Refining poses); the pretrained tensors learn at 0.3 x lr.
@@ -25,11 +26,11 @@ model:
         mode: full
         width: 0.125
         batch_norm: true
-        head_norm: none
+        head_norm: batch
         memory_size: 5
         theta_rot: 0.03
         theta_trans: 2.5
-    init_from: runs/demo-pairs
+    init_from: null  # make demo: runs/demo-pairs, stage 1 (docs/training.md, "Staged training")
     init_lr_scale: 0.3
     loss: standardized
     loss_weights: {local: 1.0, global: 1.0, implied: 1.0}
@@ -50,11 +51,11 @@ data:
     root: data/synthetic
     layout: kitti
     motion: car
-    sequences: 42
+    sequences: 44
     frames: 200
     image_size: [64, 192]
     seed: 0
-    val_count: 2
+    val_count: 4
     seq_len: 11
     stride: 2
     batch_size: 8

@@ -3,7 +3,9 @@
     dvo evaluate --gt GT --est EST --format kitti|tum [--align none|se3|sim3|scale] [--json OUT] [--plots DIR]
     dvo evaluate --gt-dir D1 --est-dir D2 --format kitti|tum [--sequences 03 04 ...] [...]
 
-KITTI: drift `t_rel` (%) and `r_rel` (deg/100 m) as the devkit (no alignment by default), plus ATE.
+KITTI: drift `t_rel` (%) and `r_rel` (deg/100 m) as the devkit (no alignment by default), plus ATE and the
+learning diagnostics `speed_corr`, `yaw_corr` (correlation of the per-frame speed and yaw rate with the
+truth's, `dvo.metrics.motion`).
 TUM: ATE after association (SE(3) alignment by default, as `evaluate_ate.py`) and RPE over 1 s.
 With `sim3` or `scale` the estimate's translations are scaled by the fitted scale before drift and
 RPE too (monocular methods). The directory form reports each sequence (files `<seq>.txt` in both
@@ -27,6 +29,7 @@ from dvo.errors import DataError
 from dvo.geometry import AlignMode
 from dvo.metrics.ate import AbsoluteTrajectoryError, ate_errors
 from dvo.metrics.kitti import KittiDrift
+from dvo.metrics.motion import MotionCorrelation
 from dvo.metrics.tum import RPE_DELTA, RelativePoseError
 from dvo.trajectory import MAX_DT, Trajectory, associate, read_kitti, read_tum
 
@@ -52,24 +55,28 @@ def evaluate_kitti_sequences(sequences: Pairs, align: AlignMode | str = AlignMod
         align: alignment of each estimate (positions) before ATE; its scale also applies to drift.
 
     Returns:
-        `{"sequences": {name: {t_rel, r_rel, n_segments, ate, per_length, per_speed[, scale]}},
-        "average": {t_rel, r_rel, ate}, "pooled": {t_rel, r_rel, n_segments, ate, per_length, per_speed}}`.
+        `{"sequences": {name: {t_rel, r_rel, n_segments, ate, speed_corr, yaw_corr, per_length, per_speed
+        [, scale]}}, "average": {t_rel, r_rel, ate, speed_corr, yaw_corr}, "pooled": {t_rel, r_rel,
+        n_segments, ate, per_length, per_speed}}`.
     """
     for name, (gt, est) in sequences.items():
         if len(gt) != len(est):
             raise DataError(f"sequence {name}: ground truth has {len(gt)} poses, the estimate {len(est)}")
-    ate_metric, drift_metric = AbsoluteTrajectoryError(align), KittiDrift()
+    ate_metric, drift_metric, motion_metric = AbsoluteTrajectoryError(align), KittiDrift(), MotionCorrelation()
     for name, (gt, est) in sequences.items():
         ate_metric.update(est.positions, gt.positions, name)
-    ate = ate_metric.compute()
+        motion_metric.update(est.poses, gt.poses, name)
+    ate, motion = ate_metric.compute(), motion_metric.compute()
     for name, (gt, est) in sequences.items():
         drift_metric.update(est.poses, gt.poses, name, scale=_scales(ate)[name])
     drift = drift_metric.compute()
-    per_sequence = {name: {**drift["per_sequence"][name], **ate["per_sequence"][name]} for name in sequences}
+    correlations = ("speed_corr", "yaw_corr")
+    per_sequence = {name: {**drift["per_sequence"][name], **ate["per_sequence"][name],
+                           **{k: motion["per_sequence"][name][k] for k in correlations}} for name in sequences}
     pooled = {k: drift[k] for k in ("t_rel", "r_rel", "n_segments", "per_length", "per_speed")}
     return {
         "sequences": per_sequence,
-        "average": {**drift["average"], **ate["average"]},
+        "average": {**drift["average"], **ate["average"], **{k: motion[k] for k in correlations}},
         "pooled": {**pooled, "ate": ate["ate"]},
     }
 
@@ -193,6 +200,17 @@ def _results_table(result: dict, fmt: str, directory: bool, delta: float) -> Tab
     return table
 
 
+def _motion_table(result: dict) -> Table:
+    """The learning diagnostics of each KITTI sequence and their mean."""
+    table = Table(title="Per-frame motion: correlation with the truth (- : not measurable)")
+    for title in ("Sequence", "speed", "yaw rate"):
+        table.add_column(title, justify="right")
+    rows = [*result["sequences"].items(), (AVERAGE_LABEL, result["average"])]
+    for name, values in rows:
+        table.add_row(name, _number(values["speed_corr"], 3), _number(values["yaw_corr"], 3))
+    return table
+
+
 def _drift_table(rows: list[dict], key: str, header: str) -> Table:
     table = Table(title=f"Drift per {key} (pooled, bins with >= 3 segments)")
     for title in (header, "t_rel [%]", "r_rel [deg/100 m]", "segments"):
@@ -277,6 +295,7 @@ def main(argv: list[str]) -> int:
     console.print(_results_table(result, args.format, directory, args.delta))
     if args.format == "kitti":
         pooled = result["pooled"]
+        console.print(_motion_table(result))
         console.print(_drift_table(pooled["per_length"], "length", "length [m]"))
         console.print(_drift_table(pooled["per_speed"], "speed", "speed [m/s]"))
     if args.json:

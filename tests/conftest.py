@@ -43,7 +43,6 @@ def tiny_fit_args(tiny_synthetic: dict[str, str], tmp_path: Path) -> list[str]:
     return [
         *args,
         "--data.init_args.seq_len", "5",
-        "--model.init_args.init_from", "null",
         "--model.init_args.network.init_args.width", "0.0625",
         "--trainer.max_steps", "6",
         "--trainer.val_check_interval", "3",

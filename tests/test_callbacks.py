@@ -17,7 +17,8 @@ CALLBACKS = [
 
 
 def test_sweep_callbacks_log_their_tables_into_the_run_metrics(tiny_fit_args):
-    args = [*tiny_fit_args, "--trainer.max_steps", "3", "--name", "sweeps", *CALLBACKS]
+    args = [*tiny_fit_args, "--trainer.max_steps", "3", "--name", "sweeps", *CALLBACKS,
+            "--model.init_args.network.init_args.theta_trans", "0.6"]  # several slots to attend to
     assert main(["fit", *args]) == 0
     runs = Path(args[args.index("--runs_dir") + 1])
     rows = list(csv.DictReader((runs / "sweeps" / "csv" / "version_0" / "metrics.csv").open()))

@@ -106,3 +106,14 @@ def test_cli_rejects_bad_options(tmp_path):
         main(["--out", str(tmp_path), "--size", "16by32"])
     with pytest.raises(SystemExit):
         main(["--out", str(tmp_path), "--textureless-fraction", "1.5"])
+
+
+def test_parallel_rendering_writes_the_same_files(tmp_path) -> None:
+    from dvo.data.synthetic import generate
+
+    for workers in (1, 2):
+        generate(tmp_path / f"w{workers}", "kitti", 2, 4, (16, 48), 3, "car", workers=workers)
+    files = sorted(p.relative_to(tmp_path / "w1") for p in (tmp_path / "w1").rglob("*") if p.is_file())
+    assert len(files) > 8
+    for name in files:
+        assert (tmp_path / "w1" / name).read_bytes() == (tmp_path / "w2" / name).read_bytes(), name

@@ -6,6 +6,7 @@ import json
 import shutil
 
 import pytest
+import torch
 
 from dvo.cli import main
 from dvo.evaluate import AVERAGE_LABEL, POOLED_LABEL, evaluate_kitti
@@ -85,3 +86,24 @@ def test_library_scale_alignment_changes_only_t_rel(files):
     assert scaled["r_rel"] == pytest.approx(plain["r_rel"], rel=1e-12)
     assert scaled["t_rel"] != pytest.approx(plain["t_rel"], rel=1e-3) and "scale" in scaled
     assert evaluate_kitti(gt, est, "se3")["t_rel"] == pytest.approx(plain["t_rel"], rel=1e-9)
+
+
+def test_kitti_json_has_the_motion_diagnostics_of_a_real_estimate(files, tmp_path):
+    """ORB-SLAM2 on KITTI 00 follows the per-frame motion; a constant-speed straight estimate does not."""
+    out = tmp_path / "orb.json"
+    assert main(["evaluate", "--gt", str(files["gt00"]), "--est", str(files["orb00"]), "--format", "kitti",
+                 "--json", str(out)]) == 0
+    orb = json.loads(out.read_text())
+    assert orb["speed_corr"] > 0.9 and orb["yaw_corr"] > 0.9
+    gt = read_kitti(files["gt00"])
+    from dvo.geometry import integrate
+    from dvo.trajectory import Trajectory, write_kitti
+
+    step = torch.eye(4, dtype=torch.float64)
+    step[2, 3] = 1.0
+    constant = tmp_path / "constant.txt"
+    write_kitti(constant, Trajectory(integrate(step.expand(1, len(gt) - 1, 4, 4))[0]))
+    assert main(["evaluate", "--gt", str(files["gt00"]), "--est", str(constant), "--format", "kitti",
+                 "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert result["speed_corr"] is None and result["yaw_corr"] is None  # not measurable: nothing varies

@@ -71,7 +71,8 @@ def test_pose_stats_fit_the_training_motion_and_round_trip() -> None:
     torch.testing.assert_close(stats.rel_mean, rel.mean(0).float())
     torch.testing.assert_close(stats.rel_std, rel.std(0).float().clamp(min=1e-6))
     assert bool(stats.fitted)
-    assert stats.abs_std[9, 4] > stats.abs_std[0, 4] and stats.abs_std[9, 2] > stats.abs_std[0, 2]  # the absolute spread grows with the step
+    # the absolute spread grows with the step
+    assert stats.abs_std[9, 4] > stats.abs_std[0, 4] and stats.abs_std[9, 2] > stats.abs_std[0, 2]
     v = torch.randn(2, ABS_STEPS + 3, 6)  # steps past ABS_STEPS reuse the last step's statistics
     torch.testing.assert_close(stats.abs_from_z(stats.abs_z(v)), v)
     torch.testing.assert_close(stats.rel_from_z(stats.rel_z(v)), v)

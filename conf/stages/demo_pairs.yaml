@@ -22,7 +22,7 @@ model:
         mode: tracking
         width: 0.125
         batch_norm: true
-        head_norm: none
+        head_norm: batch
     loss: standardized
     loss_weights: {local: 1.0, global: 0.0, implied: 0.0}
     optimizer: adamw
@@ -42,11 +42,11 @@ data:
     root: data/synthetic
     layout: kitti
     motion: car
-    sequences: 42
+    sequences: 44
     frames: 200
     image_size: [64, 192]
     seed: 0
-    val_count: 2
+    val_count: 4
     seq_len: 2
     stride: 1
     batch_size: 32

@@ -15,7 +15,10 @@ from __future__ import annotations
 
 import itertools
 import math
+import multiprocessing
+import os
 from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -459,17 +462,30 @@ def write_tum_sequence(root: Path, name: str, sequence: SyntheticSequence, epoch
 
 
 def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tuple[int, int], seed: int,
-             motion: str, textureless_fraction: float = 0.0) -> list[Path]:
+             motion: str, textureless_fraction: float = 0.0, workers: int | None = None) -> list[Path]:
     """Render `sequences` sequences of `frames` frames into `out` in the KITTI or TUM layout.
 
     Sequence i is named `NN` = `i:02d` and uses seed `seed * SEED_STRIDE + i`. Returns the folders written.
-    Rendering runs on one torch thread: the per-frame tensors are small, and on a loaded machine several
-    threads spend far more time synchronising than computing (measured 20x slower on 2 busy cores).
+    Each sequence renders on one torch thread: the per-frame tensors are small, and on a loaded machine
+    several threads spend far more time synchronising than computing (measured 20x slower on 2 busy
+    cores). Sequences render in parallel in `workers` processes (default: one per core, at most one per
+    sequence); the output does not depend on the count.
     """
     out = Path(out)
+    jobs = [(out, layout, i, frames, tuple(size), motion, seed * SEED_STRIDE + i, textureless_fraction)
+            for i in range(sequences)]
+    workers = min(len(jobs), workers or os.cpu_count() or 1)
+    if workers <= 1:
+        return [_render_job(job) for job in jobs]
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return list(pool.map(_render_job, jobs))
+
+
+def _render_job(job: tuple) -> Path:
+    """Render and write one sequence of `generate`: (out, layout, i, frames, size, motion, seed, fraction)."""
+    out, layout, i, frames, size, motion, seed, fraction = job
     with _one_thread():
-        return [_write(out, layout, i, make_sequence(frames, size, motion, seed * SEED_STRIDE + i,
-                                                    textureless_fraction)) for i in range(sequences)]
+        return _write(out, layout, i, make_sequence(frames, size, motion, seed, fraction))
 
 
 @contextmanager

@@ -13,7 +13,6 @@ Keys of a dataset that saw no sequence are left out.
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager, nullcontext
@@ -26,7 +25,7 @@ from torch import nn
 from dvo.geometry import AlignMode
 from dvo.metrics.ate import AbsoluteTrajectoryError
 from dvo.metrics.kitti import KittiDrift
-from dvo.metrics.motion import is_constant, motion_diagnostics
+from dvo.metrics.motion import MotionCorrelation, is_constant, motion_diagnostics
 from dvo.metrics.tum import RelativePoseError
 from dvo.model.network import AdaptiveMemoryVO, Mode
 
@@ -39,8 +38,8 @@ class SequenceMetrics(nn.Module):
         self.kitti = KittiDrift()
         self.rpe = RelativePoseError()
         self.ate = AbsoluteTrajectoryError(align=AlignMode.SE3)
+        self.motion = MotionCorrelation()
         self.trajectories: dict[str, tuple[torch.Tensor, torch.Tensor]] = {}
-        self.motion: dict[str, dict[str, float]] = {}
 
     def update(
         self, est: torch.Tensor, gt: torch.Tensor, timestamps: torch.Tensor, sequence: str, dataset: str
@@ -53,10 +52,11 @@ class SequenceMetrics(nn.Module):
             self.rpe.update(timestamps, est, timestamps, gt, sequence=sequence)
         self.ate.update(est, gt, sequence=sequence)
         self.trajectories[sequence] = (est.cpu(), gt.cpu())
-        self.motion[sequence] = motion_diagnostics(est.cpu(), gt.cpu())
-        if is_constant(self.motion[sequence]):
+        self.motion.update(est, gt, sequence=sequence)
+        diagnostics = motion_diagnostics(est, gt)
+        if is_constant(diagnostics):
             warnings.warn(f"sequence {sequence}: the estimated per-frame speed is nearly constant (its std is "
-                          f"{self.motion[sequence]['speed_std_ratio']:.3f} of the truth's): the network does not "
+                          f"{diagnostics['speed_std_ratio']:.3f} of the truth's): the network does not "
                           f"read the motion from the images", stacklevel=2)
 
     def compute(self) -> dict[str, float]:
@@ -65,6 +65,7 @@ class SequenceMetrics(nn.Module):
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", message=".*was called before the ``update`` method.*")
             kitti, rpe, ate = self.kitti.compute(), self.rpe.compute(), self.ate.compute()
+            motion = self.motion.compute()
         if kitti["per_sequence"]:  # KITTI-like sequences seen (t_rel is nan when none is 100 m long)
             out.update(t_rel=kitti["t_rel"], r_rel=kitti["r_rel"])
             out.update(t_rel_avg=kitti["average"]["t_rel"], r_rel_avg=kitti["average"]["r_rel"])
@@ -77,18 +78,16 @@ class SequenceMetrics(nn.Module):
         if ate["n_positions"] > 0:
             out["ate"] = ate["ate"]
             out.update({f"ate/{name}": values["ate"] for name, values in ate["per_sequence"].items()})
-        for key in ("speed_corr", "yaw_corr"):
-            values = {name: d[key] for name, d in self.motion.items()}
-            out.update({f"{key}/{name}": v for name, v in values.items()})
-            measured = [v for v in values.values() if not math.isnan(v)]
-            if values:
-                out[key] = sum(measured) / len(measured) if measured else math.nan
+        if motion["per_sequence"]:
+            for key in ("speed_corr", "yaw_corr"):
+                out[key] = motion[key]
+                out.update({f"{key}/{name}": d[key] for name, d in motion["per_sequence"].items()})
         return {k: float(v) for k, v in out.items()}
 
     def reset(self) -> None:
-        for metric in (self.kitti, self.rpe, self.ate):
+        for metric in (self.kitti, self.rpe, self.ate, self.motion):
             metric.reset()
-        self.trajectories, self.motion = {}, {}
+        self.trajectories = {}
 
 
 @contextmanager

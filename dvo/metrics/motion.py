@@ -16,9 +16,12 @@ would give a meaningless correlation); means over sequences skip NaNs.
 
 from __future__ import annotations
 
+import math
+
 import torch
 
 from dvo.geometry import relative_poses, so3_log
+from dvo.metrics.sequences import SequenceMetric
 
 YAW_AXIS = 1  # camera y: the vertical axis of KITTI's and TUM's camera frames
 MIN_SPEED_STD = 1e-3  # m per frame: the truth's speed must vary at least this much for speed_corr
@@ -57,14 +60,50 @@ def motion_diagnostics(est: torch.Tensor, gt: torch.Tensor) -> dict[str, float]:
     """
     if est.shape != gt.shape:
         raise ValueError(f"estimate {tuple(est.shape)} and ground truth {tuple(gt.shape)} differ in shape")
-    speed_est, yaw_est = frame_motion(est)
-    speed_gt, yaw_gt = frame_motion(gt)
+    (speed_est, yaw_est), (speed_gt, yaw_gt) = frame_motion(est), frame_motion(gt)
+    return _diagnostics(speed_est, speed_gt, yaw_est, yaw_gt)
+
+
+def _diagnostics(speed_est: torch.Tensor, speed_gt: torch.Tensor, yaw_est: torch.Tensor,
+                 yaw_gt: torch.Tensor) -> dict[str, float]:
+    """`motion_diagnostics` from the (n,) per-frame speeds and yaw rates."""
     spread = float(speed_gt.std()) if len(speed_gt) > 1 else float("nan")
     ratio = float(speed_est.std()) / spread if spread > 0 else float("nan")
-    return {"speed_corr": pearson(speed_est, speed_gt, MIN_SPEED_STD), "yaw_corr": pearson(yaw_est, yaw_gt, MIN_YAW_STD),
+    return {"speed_corr": pearson(speed_est, speed_gt, MIN_SPEED_STD),
+            "yaw_corr": pearson(yaw_est, yaw_gt, MIN_YAW_STD),
             "speed_std_ratio": ratio}
 
 
 def is_constant(diagnostics: dict[str, float]) -> bool:
     """Whether the estimate's speed is (nearly) constant while the truth's varies."""
     return diagnostics["speed_std_ratio"] < CONSTANT_RATIO
+
+
+class MotionCorrelation(SequenceMetric):
+    """`speed_corr` and `yaw_corr` per sequence and their means over sequences (NaNs skipped), DDP-safe.
+
+    `update(est, gt, sequence)` takes the (N, 4, 4) poses of one sequence; its per-frame speeds and yaw
+    rates are the metric's rows, so a DDP gather brings every rank's sequences to every rank.
+    `compute()` returns `per_sequence` (`speed_corr`, `yaw_corr`, `speed_std_ratio`) and the means
+    `speed_corr`, `yaw_corr`.
+    """
+
+    ROWS = ("speed_est", "speed_gt", "yaw_est", "yaw_gt")
+
+    def update(self, est: torch.Tensor, gt: torch.Tensor, sequence: str = "") -> None:
+        if est.shape != gt.shape:
+            raise ValueError(f"estimate {tuple(est.shape)} and ground truth {tuple(gt.shape)} differ in shape")
+        (speed_est, yaw_est), (speed_gt, yaw_gt) = frame_motion(est), frame_motion(gt)
+        self._append(sequence, {"speed_est": speed_est, "speed_gt": speed_gt, "yaw_est": yaw_est, "yaw_gt": yaw_gt})
+
+    def compute(self) -> dict:
+        data = self._gathered()
+        per_sequence = {}
+        for i, name in enumerate(data.names):
+            rows, _ = data.of(i)
+            per_sequence[name] = _diagnostics(rows["speed_est"], rows["speed_gt"], rows["yaw_est"], rows["yaw_gt"])
+        out: dict = {"per_sequence": per_sequence}
+        for key in ("speed_corr", "yaw_corr"):
+            measured = [d[key] for d in per_sequence.values() if not math.isnan(d[key])]
+            out[key] = sum(measured) / len(measured) if measured else math.nan
+        return out

@@ -103,7 +103,7 @@ class AdaptiveMemoryVO(nn.Module):
         memory_motion: "gt" - the `motion` passed to `forward` (ground truth in training) drives the
             selection; "pred" - always Tracking's detached predictions (as at test time).
         memory_rule: "or" (either threshold) | "and" (both).
-        batch_norm: FlowNetS-BN encoder.
+        batch_norm: FlowNetS-BN encoder, and batch norm in Refining's fusion convs.
         beta_norm: "softmax" | "sigmoid" | "cosine", see `dvo.model.refining`.
         first_guidance: "tracking" | "zeros", see `dvo.model.refining`.
         head_norm: "none" | "layer", the normalisation of the SE(3) heads' pooled features, see
@@ -155,6 +155,7 @@ class AdaptiveMemoryVO(nn.Module):
                 beta_norm=choice(BetaNorm, beta_norm, "beta_norm"),
                 first_guidance=choice(FirstGuidance, first_guidance, "first_guidance"),
                 head_norm=head_norm,
+                batch_norm=batch_norm,
             )
 
     def encode(self, images: torch.Tensor) -> torch.Tensor:

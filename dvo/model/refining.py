@@ -113,6 +113,7 @@ class Refining(nn.Module):
         beta_norm: see `BetaNorm`.
         first_guidance: see `FirstGuidance`.
         head_norm: see `dvo.model.tracking.HeadNorm`.
+        batch_norm: batch normalisation in the two fusion convs (the network's `batch_norm`).
     """
 
     def __init__(
@@ -124,11 +125,13 @@ class Refining(nn.Module):
         beta_norm: BetaNorm | str = BetaNorm.SOFTMAX,
         first_guidance: FirstGuidance | str = FirstGuidance.TRACKING,
         head_norm: HeadNorm | str = HeadNorm.NONE,
+        batch_norm: bool = False,
     ) -> None:
         super().__init__()
         self.temporal, self.spatial = temporal, spatial
         self.beta_norm, self.first_guidance = BetaNorm(beta_norm), FirstGuidance(first_guidance)
-        self.fuse = nn.Sequential(conv(2 * channels, channels), conv(channels, channels))
+        self.fuse = nn.Sequential(conv(2 * channels, channels, batch_norm=batch_norm),
+                                  conv(channels, channels, batch_norm=batch_norm))
         self.U_A = ConvLSTMCell(channels, channels)
         self.se3 = SE3Head(channels, head_channels, head_norm)
         init_msra(self.fuse)

@@ -18,14 +18,18 @@ POSE_OUTPUT_GAIN = 0.01  # scales the MSRA init of the last layer: first predict
 class HeadNorm(str, Enum):
     """Normalisation of the SE(3) head's pooled features before its linear layer.
 
-    `none` (default): the head predicts standardised pose vectors (`dvo.model.standardize`), which are
-    O(1) from the start, so it needs no rescaling. `layer`: layer normalisation without affine (an
-    earlier default, kept to load its checkpoints): it rescales any features to unit variance, so a
-    collapsed trunk still emits a plausible typical speed and hides the collapse (docs/model.md).
+    `batch`: batch normalisation without affine over the batch (running statistics at evaluation). It
+    brings the pooled features, whose scale differs between the heads (Refining's were 10x smaller than
+    Tracking's and its head learned nothing in 450 steps without it), to unit variance, while features
+    that do not vary across samples (a collapsed trunk) become 0: the output is then a visible constant.
+    `layer`: layer normalisation without affine (an earlier default, kept to load its checkpoints): it
+    rescales each sample's features to unit variance, so a collapsed trunk still emits a plausible
+    typical speed and hides the collapse (docs/model.md). `none`: the linear layer alone.
     """
 
     NONE = "none"
     LAYER = "layer"
+    BATCH = "batch"
 
 
 class SE3Head(nn.Module):
@@ -44,6 +48,8 @@ class SE3Head(nn.Module):
     def __init__(self, in_channels: int, hidden_channels: int, norm: HeadNorm | str = HeadNorm.NONE) -> None:
         super().__init__()
         self.norm = HeadNorm(norm)
+        if self.norm is HeadNorm.BATCH:
+            self.batch_norm = nn.BatchNorm1d(hidden_channels, affine=False)
         self.conv = nn.Sequential(
             nn.Conv2d(in_channels, hidden_channels, 3, padding=1), nn.LeakyReLU(LEAKY_SLOPE, inplace=True)
         )
@@ -57,6 +63,8 @@ class SE3Head(nn.Module):
         pooled = self.conv(O).mean(dim=(2, 3))
         if self.norm is HeadNorm.LAYER:
             pooled = F.layer_norm(pooled, pooled.shape[-1:])
+        elif self.norm is HeadNorm.BATCH:
+            pooled = self.batch_norm(pooled)
         return self.fc(pooled)
 
 
