@@ -2,17 +2,19 @@
 # full network (Tracking, Remembering, Refining) on 11-frame windows, started from the weights of stage 1
 # (`conf/stages/demo_pairs.yaml`, Tracking trained on random pairs): `make demo` passes
 # `--model.init_args.init_from runs/demo-pairs`; without it this preset trains from scratch. Synthetic
-# KITTI-layout data (40 training sequences of 200 frames, car-like motion, 64x192), width 1/8, CPU.
-# Standardised loss with three equal terms (Tracking's relative poses, Refining's absolute poses, the
-# relative poses implied by consecutive Refining poses); the pretrained tensors learn at 0.3 x lr.
+# KITTI-layout data (40 training and 4 test sequences of 200 frames, car-like motion, 64x192), width 1/8, CPU.
+# Refining predicts a correction of the composed Tracking poses (`refining_output: residual`; predicting
+# P_{0,t} itself, the paper's form, reached t_rel 21 % where this reached 8 %: docs/model.md). Standardised
+# loss with three equal terms (Tracking's relative poses, Refining's absolute poses, the relative poses
+# implied by consecutive Refining poses); the pretrained tensors learn at 0.3 x lr.
 # Memory: thresholds scaled to the synthetic car (1.22 m per frame; the paper's 0.6 m would store 95 % of
 # the states) so that Remembering keeps about half of them, in 5 slots (docs/model.md, "Remembering").
 seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
-  max_steps: 1200
-  val_check_interval: 400
+  max_steps: 400
+  val_check_interval: 200
   check_val_every_n_epoch: null
   log_every_n_steps: 10
   num_sanity_val_steps: 0
@@ -27,6 +29,7 @@ model:
         width: 0.125
         batch_norm: true
         head_norm: batch
+        refining_output: residual
         memory_size: 5
         theta_rot: 0.03
         theta_trans: 2.5

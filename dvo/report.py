@@ -15,10 +15,10 @@ Written to `--out` (Markdown tables in `report.md`, each also as CSV):
   metric (t_rel or RPE): the ablation and sequence-length tables;
 * `seeds-<name>.csv` for each sweep with a `seed` (or `seed_everything`) grid column: the cells grouped
   over seeds, mean and sample standard deviation of each Avg (t_rel, r_rel, RPE, speed correlation);
-* `speed.csv`: a diagnostic, not a metric of the paper: per sequence, the Pearson correlation of the
-  estimated and the true translation length of each frame step (`speed_correlation`). Near 0 means the
-  network predicts a typical speed and ignores the images, whatever its drift; 1 is the baseline's by
-  construction (its scale comes from the ground truth), so it has no row;
+* `speed.csv`, `yaw.csv`: diagnostics, not metrics of the paper: per sequence, the Pearson correlation of
+  the estimated and the true translation length, and yaw rate, of each frame step
+  (`dvo.metrics.motion`). Near 0 means the network predicts a typical motion and ignores the images,
+  whatever its drift; the baseline has no row (its scale comes from the ground truth);
 * `trajectory-<seq>.png` (ground truth and every method), `drift_vs_length.png`, `drift_vs_speed.png`
   (KITTI-like sequences, pooled, every method on one figure); with `--attention`, each run's
   `attention-<run>-{temporal,channel,salience}.png` on its first test sequence. `--plot-seed S` draws only
@@ -43,16 +43,16 @@ from pathlib import Path
 from typing import Any
 
 import lightning as L
-import torch
 from matplotlib.figure import Figure
 
 from dvo import attention, plots
 from dvo.data.sequence import SequenceReader
 from dvo.errors import DataError
 from dvo.evaluate import POOLED_LABEL, evaluate_kitti_sequences
-from dvo.geometry import inverse, relative_poses
+from dvo.geometry import inverse
 from dvo.lit.prediction import PREDICTIONS_DIR, file_format
 from dvo.lit.run import RunDir
+from dvo.metrics.motion import motion_diagnostics
 from dvo.predict_cli import PIXEL_MAX, instantiate, load_module, predict_reader, run_config, write_prediction
 from dvo.trajectory import Trajectory, read_kitti, read_tum
 
@@ -62,7 +62,7 @@ AVG = "Avg"
 SUMMARY_FILE = "summary.csv"  # written by `dvo sweep`
 MAIN_METRIC = {"kitti": "t_rel", "tum": "rpe_trans"}
 SEED_COLUMNS = ("seed", "seed_everything")  # grid columns that name a seed: cells are averaged over them
-SEED_METRICS = ("t_rel", "r_rel", "rpe_trans", "speed_corr")
+SEED_METRICS = ("t_rel", "r_rel", "rpe_trans", "speed_corr", "yaw_corr")
 PLANE = {"kitti": "xz", "tum": "xy"}
 COLOURS = plots.plt.get_cmap("tab10").colors
 
@@ -274,31 +274,25 @@ def seed_tables(methods: list[Method]) -> list[Table]:
     return tables
 
 
-def speed_correlation(gt: Trajectory, estimate: Trajectory) -> float:
-    """Pearson correlation of the estimated and true translation length of each frame step (NaN if either
-    is exactly constant)."""
-    def steps(trajectory: Trajectory) -> torch.Tensor:
-        return relative_poses(trajectory.poses)[:, :3, 3].norm(dim=-1).double()
-
-    pair = torch.stack([steps(gt), steps(estimate)])
-    return float(torch.corrcoef(pair)[0, 1])
-
-
-def add_speed_correlation(method: Method, readers: list[SequenceReader]) -> None:
-    """`speed_corr/<seq>` of a run on its test sequences `readers` (none for the baseline: its scale is the
-    ground truth's)."""
+def add_motion_correlation(method: Method, readers: list[SequenceReader]) -> None:
+    """`speed_corr/<seq>` and `yaw_corr/<seq>` of a run on its test sequences `readers`."""
     for reader in readers:
         if reader.poses is not None and (estimate := read_estimate(method, reader)) is not None:
             gt = relative_to_first(Trajectory(reader.poses, reader.timestamps))
-            method.values[f"speed_corr/{reader.name}"] = speed_correlation(gt, estimate)
+            diagnostics = motion_diagnostics(estimate.poses, gt.poses)
+            for key in ("speed_corr", "yaw_corr"):
+                method.values[f"{key}/{reader.name}"] = diagnostics[key]
 
 
-def speed_table(methods: list[Method]) -> Table | None:
-    return sequence_table("speed", "Diagnostic: correlation of estimated and true per-frame translation length",
-                          [m for m in methods if m.run is not None], "speed_corr")
+def motion_tables(methods: list[Method]) -> list[Table]:
+    runs = [m for m in methods if m.run is not None]
+    tables = [sequence_table("speed", "Diagnostic: correlation of estimated and true per-frame translation length",
+                             runs, "speed_corr"),
+              sequence_table("yaw", "Diagnostic: correlation of estimated and true per-frame yaw rate", runs,
+                             "yaw_corr")]
+    return [t for t in tables if t is not None]
 
 
-# ------------------------------------------------------------------------------------------------- plots
 def relative_to_first(trajectory: Trajectory) -> Trajectory:
     """The trajectory expressed in the frame of its first pose (the origin of the predictions)."""
     return Trajectory(inverse(trajectory.poses[0]) @ trajectory.poses, trajectory.timestamps)
@@ -408,9 +402,9 @@ def build_report(paths: list[Path], out: Path, baseline: Path | None = None, bas
     splits = splits_of(runs)  # runs on different datasets (the KITTI and TUM layouts) in one report
     for method in runs:
         ensure_predictions(method, splits[method.label])
-        add_speed_correlation(method, splits[method.label])
+        add_motion_correlation(method, splits[method.label])
     readers = list({(r.dataset, r.name): r for split in splits.values() for r in split}.values())
-    tables = [t for t in (kitti_table(methods), tum_table(methods), speed_table(methods)) if t is not None]
+    tables = [t for t in (kitti_table(methods), tum_table(methods)) if t is not None] + motion_tables(methods)
     tables += sweep_tables(methods) + seed_tables(methods)
     plotted = [m for m in methods if plot_seed is None or seed_of(m) in (None, plot_seed)]
     pictures = write_plots(plotted, readers, out)

@@ -6,15 +6,12 @@ import math
 from pathlib import Path
 
 import pytest
-import torch
 import yaml
 
 from dvo.baseline import main as baseline
 from dvo.errors import DataError
-from dvo.geometry import pose_from_vec
-from dvo.report import LOST, Method, average, build_report, collect, seed_tables, speed_correlation
+from dvo.report import LOST, Method, average, build_report, collect, seed_tables
 from dvo.sweep import main as sweep
-from dvo.trajectory import Trajectory
 from tests.conftest import DEMO_CONFIG
 
 FRAMES = 150  # > 100 m of car motion: KITTI drift has segments
@@ -71,6 +68,7 @@ def test_every_table_is_written(report: Path) -> None:
     speed = _rows(folder / "speed.csv")  # the runs only: the baseline's scale is the ground truth's
     assert [r["Method"] for r in speed] == ["mode=full", "mode=no_temporal"]
     assert all(-1 <= float(r["02"]) <= 1 for r in speed)
+    assert [r["Method"] for r in _rows(folder / "yaw.csv")] == ["mode=full", "mode=no_temporal"]
     text = report.read_text()
     assert "KITTI: t_rel" in text and "Sweep ablation" in text
 
@@ -106,23 +104,6 @@ def test_average_is_the_mean_of_tracked_sequences() -> None:
 def test_inputs_must_be_runs_or_sweeps(tmp_path: Path) -> None:
     with pytest.raises(DataError, match="neither a run directory"):
         collect([tmp_path])
-
-
-def _straight(speeds: list[float]) -> Trajectory:
-    """Poses of a camera driving along z at the given per-frame speeds (m), turning 0.01 rad a frame."""
-    steps = torch.zeros(len(speeds), 6, dtype=torch.float64)
-    steps[:, 2], steps[:, 4] = torch.tensor(speeds, dtype=torch.float64), 0.01
-    poses = [torch.eye(4, dtype=torch.float64)]
-    for step in pose_from_vec(steps):
-        poses.append(poses[-1] @ step)
-    return Trajectory(torch.stack(poses))
-
-
-def test_speed_correlation_sees_whether_speed_follows_the_ground_truth() -> None:
-    truth = _straight([1.0, 2.0, 1.5, 0.5, 2.5])
-    assert speed_correlation(truth, _straight([0.5, 1.0, 0.75, 0.25, 1.25])) == pytest.approx(1.0)  # scale-free
-    assert speed_correlation(truth, _straight([2.5, 0.5, 1.5, 2.0, 1.0])) == pytest.approx(-0.8)
-    assert speed_correlation(truth, _straight([1.2] * 5)) == pytest.approx(0.0, abs=1e-6)  # one typical speed
 
 
 def test_seed_tables_average_the_cells_over_seeds() -> None:

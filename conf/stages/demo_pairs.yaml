@@ -7,7 +7,7 @@ seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
-  max_steps: 3000
+  max_steps: 1500
   val_check_interval: 500
   check_val_every_n_epoch: null
   log_every_n_steps: 20

@@ -42,6 +42,13 @@ class Mode(str, Enum):
     FULL = "full"
 
 
+class RefiningOutput(str, Enum):
+    """What Refining's SE(3) head predicts (docs/model.md, "Refining's output")."""
+
+    ABSOLUTE = "absolute"  # P_{0,t} itself, standardised per step (the paper's)
+    RESIDUAL = "residual"  # a correction D_t of the composed Tracking poses: P_{0,t} = (P_{0,1} ... P_{t-1,t}) D_t
+
+
 class MemoryMotion(str, Enum):
     """Which relative poses drive the memory selection when ground truth is passed to `forward`."""
 
@@ -106,7 +113,8 @@ class AdaptiveMemoryVO(nn.Module):
         batch_norm: FlowNetS-BN encoder, and batch norm in Refining's fusion convs.
         beta_norm: "softmax" | "sigmoid" | "cosine", see `dvo.model.refining`.
         first_guidance: "tracking" | "zeros", see `dvo.model.refining`.
-        head_norm: "none" | "layer", the normalisation of the SE(3) heads' pooled features, see
+        refining_output: "absolute" | "residual", see `RefiningOutput`.
+        head_norm: "none" | "layer" | "batch", the normalisation of the SE(3) heads' pooled features, see
             `dvo.model.tracking.HeadNorm`.
         encoder_weights: FlowNetS checkpoint loaded into the encoder (`load_flownet_weights`), or None.
 
@@ -127,6 +135,7 @@ class AdaptiveMemoryVO(nn.Module):
         beta_norm: str = "softmax",
         first_guidance: str = "tracking",
         head_norm: str = "none",
+        refining_output: str = "absolute",
         encoder_weights: str | None = None,
     ) -> None:
         super().__init__()
@@ -138,6 +147,7 @@ class AdaptiveMemoryVO(nn.Module):
         self.mode = choice(Mode, mode, "mode")
         self.memory_motion = choice(MemoryMotion, memory_motion, "memory_motion")
         self.memory_rule = choice(Rule, memory_rule, "memory_rule")
+        self.refining_output = choice(RefiningOutput, refining_output, "refining_output")
         self.memory_size, self.theta_rot, self.theta_trans = memory_size, theta_rot, theta_trans
         self.encoder = FlowNetEncoder(width, batch_norm)
         if encoder_weights is not None:
@@ -204,8 +214,15 @@ class AdaptiveMemoryVO(nn.Module):
         stored = select(motion, theta_rot, theta_trans, self.memory_rule)
         memory = remember(O, stored, self.memory_size)
         z_abs, alpha, beta = self.refining(X, memory, O[:, 0])
-        abs_vec = self.stats.abs_from_z(z_abs.float())
-        identity = torch.eye(4, dtype=abs_vec.dtype, device=abs_vec.device).expand(X.shape[0], 1, 4, 4)
         with _fp32(X):
-            abs_poses = torch.cat([identity, pose_from_vec(abs_vec)], 1)
+            if self.refining_output is RefiningOutput.RESIDUAL:
+                # D_t in units of a frame's motion; its last layer starts near 0, so P_{0,t} starts as Tracking's
+                composed = integrate(rel_poses)
+                D = pose_from_vec(z_abs.float() * self.stats.rel_std)
+                abs_poses = torch.cat([composed[:, :1], composed[:, 1:] @ D], 1)
+                abs_vec = vec_from_pose(abs_poses[:, 1:])
+            else:
+                abs_vec = self.stats.abs_from_z(z_abs.float())
+                identity = torch.eye(4, dtype=abs_vec.dtype, device=abs_vec.device).expand(X.shape[0], 1, 4, 4)
+                abs_poses = torch.cat([identity, pose_from_vec(abs_vec)], 1)
         return VOOutput(rel_vec, rel_poses, abs_vec, abs_poses, alpha, beta, stored, memory.frame)
