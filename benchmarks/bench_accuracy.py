@@ -25,7 +25,7 @@ SUITE = "accuracy"
 ROOT = Path(__file__).resolve().parents[1]
 PRESET = ROOT / "conf" / "stages" / "demo_pairs.yaml"
 RUNS = Path(__file__).resolve().parent / "runs"
-MAX_STEPS, VAL_EVERY = 2000, 100
+MAX_STEPS, VAL_EVERY = 1500, 100  # the demo stage 1 length (the cosine schedule ends there)
 LOSSES = ("standardized", "paper")
 
 

@@ -53,19 +53,18 @@ def summary(test: dict[str, float]) -> dict[str, dict[str, float | None]]:
 
 
 def _table(untrained: dict[str, dict], trained: dict[str, dict]) -> Table:
-    table = Table(title="The synthetic test sequences: KITTI drift and per-frame motion (untrained vs trained)")
+    """One row per test sequence and the Avg; each cell `untrained -> trained`."""
+    table = Table(title="Synthetic test sequences, untrained -> trained")
     table.add_column("sequence")
-    for q, unit in zip(QUANTITIES, ("%", "deg/100m", "", ""), strict=True):
-        for label in ("untrained", "trained"):
-            table.add_column(f"{q} {unit} {label}".replace("  ", " "), justify="right")
+    for header in ("t_rel %", "r_rel deg/100m", "speed corr", "yaw-rate corr"):
+        table.add_column(header, justify="right")
 
-    def cell(entry: dict[str, float | None], q: str) -> str:
-        value = entry.get(q)
-        return "-" if value is None else f"{value:.2f}"
+    def cell(name: str, q: str) -> str:
+        values = [m.get(name, {}).get(q) for m in (untrained, trained)]
+        return " -> ".join("-" if v is None else f"{v:.2f}" for v in values)
 
     for name in [k for k in trained if k != "Avg"] + ["Avg"]:
-        table.add_row("Avg (mean of sequences)" if name == "Avg" else name,
-                      *(cell(m.get(name, {}), q) for q in QUANTITIES for m in (untrained, trained)))
+        table.add_row("Avg" if name == "Avg" else name, *(cell(name, q) for q in QUANTITIES))
     return table
 
 
