@@ -3,10 +3,11 @@
 1. Evaluates the untrained network (same seed, same architecture, the target statistics of the training
    split) on the test sequences; the preset's `SyntheticDataModule` renders its KITTI-layout dataset into
    `data/synthetic/` on first use.
-2. Trains the staged recipe (docs/training.md, "Staged training"): stage 1 `conf/stages/demo_pairs.yaml`
-   (Tracking on random pairs) into `runs/demo-pairs`, stage 2 `conf/demo.yaml` (the full network on
-   windows, initialised from stage 1) into `runs/demo`. An interrupted stage resumes; a finished one is
-   skipped.
+2. Trains the staged recipe (docs/training.md, "Staged training"): stage 0 `conf/stages/demo_flow.yaml`
+   (FlowNetS on rendered optical flow) into `runs/demo-flow`, stage 1 `conf/stages/demo_pairs.yaml`
+   (Tracking on random pairs, from stage 0's encoder) into `runs/demo-pairs`, stage 2 `conf/demo.yaml` (the
+   full network on windows, initialised from stage 1) into `runs/demo`. An interrupted stage resumes; a
+   finished one is skipped.
 3. Evaluates the trained network, prints the drift and the learning diagnostics (per-frame speed and yaw-rate
    correlation) side by side, and writes them to `runs/demo/demo.json`:
    `{"untrained": {"Avg": {...}, "<sequence>": {...}}, "trained": {...}, "wall_s": seconds}`, each entry
@@ -32,6 +33,7 @@ from dvo.runner import read_results
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 CONF = CONF_DIR / "demo.yaml"
 PAIRS_CONF = CONF_DIR / "stages" / "demo_pairs.yaml"
+FLOW_CONF = CONF_DIR / "stages" / "demo_flow.yaml"
 QUANTITIES = ("t_rel", "r_rel", "speed_corr", "yaw_corr")
 # demo.json's Avg entry: the mean of the sequences (the paper's Avg row) of each quantity.
 AVERAGE_KEYS = {"t_rel": "test/t_rel_avg", "r_rel": "test/r_rel_avg", "speed_corr": "test/speed_corr",
@@ -72,21 +74,27 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="dvo demo", description=__doc__.split("\n\n")[0])
     parser.add_argument("--config", default=str(CONF), help="the preset of the last stage (the full network)")
     parser.add_argument("--pairs-config", default=str(PAIRS_CONF), help="the preset of stage 1 (Tracking on pairs)")
+    parser.add_argument("--flow-config", default=str(FLOW_CONF), help="the preset of stage 0 (flow pretraining)")
     parser.add_argument("--runs-dir", default="runs")
     args, extra = parser.parse_known_args(argv)
     console = Console()
     start = time.perf_counter()
     runs = Path(args.runs_dir)
-    untrained, pairs, trained = (RunDir(runs / name) for name in ("demo-untrained", "demo-pairs", "demo"))
+    untrained, flow, pairs, trained = (RunDir(runs / name) for name in ("demo-untrained", "demo-flow", "demo-pairs",
+                                                                         "demo"))
     common = ["--runs_dir", args.runs_dir, *extra]
     final = ["--config", args.config, *common]
-    console.print("[bold]1/4[/] evaluating the untrained network (renders the synthetic data on first use)")
+    console.print("[bold]1/5[/] evaluating the untrained network (renders the synthetic data on first use)")
     lightning_main(["test", *final, "--name", untrained.name, "--wandb", "false"])
-    console.print("[bold]2/4[/] stage 1: Tracking on random pairs (interrupted? the same command resumes)")
-    lightning_main(["fit", "--config", args.pairs_config, *common, "--name", pairs.name])
-    console.print("[bold]3/4[/] stage 2: the full network on windows, from stage 1's weights")
+    console.print("[bold]2/5[/] stage 0: the encoder learns optical flow on rendered pairs (interrupted? the same "
+                  "command resumes)")
+    lightning_main(["fit", "--config", args.flow_config, *common, "--name", flow.name])
+    console.print("[bold]3/5[/] stage 1: Tracking on random pairs, from stage 0's encoder")
+    lightning_main(["fit", "--config", args.pairs_config, *common, "--name", pairs.name,
+                    "--model.init_args.network.init_args.encoder_weights", str(flow.last_checkpoint)])
+    console.print("[bold]4/5[/] stage 2: the full network on windows, from stage 1's weights")
     lightning_main(["fit", *final, "--name", trained.name, "--model.init_args.init_from", str(pairs.root)])
-    console.print("[bold]4/4[/] evaluating the trained network")
+    console.print("[bold]5/5[/] evaluating the trained network")
     lightning_main(["test", *final, "--name", trained.name, "--ckpt_path", str(trained.last_checkpoint)])
     result = {"untrained": summary(read_results(untrained).get("test", {})),
               "trained": summary(read_results(trained).get("test", {}))}

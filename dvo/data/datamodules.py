@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import os
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +37,7 @@ from dvo.data.chairs import ChairsDataset
 from dvo.data.kitti import KITTI_TEST, KITTI_TRAIN
 from dvo.data.resumable import EpochSampler, ResumableDataLoader
 from dvo.data.sequence import Sequence, SequenceReader
-from dvo.data.synthetic import generate
+from dvo.data.synthetic import generate, generate_flow
 from dvo.data.tum import TUM_TEST, TUM_TRAIN
 from dvo.data.windows import WindowDataset
 from dvo.errors import ConfigError, DataError
@@ -213,6 +214,19 @@ class TumDataModule(VODataModule):
         return tum.read_sequence(Path(self.root) / name, self.missing_gt)
 
 
+def render_once(folder: Path, render: Callable[[Path], object]) -> Path:
+    """`render(partial)` into a temporary folder beside `folder`, renamed to `folder` when complete (marked by
+    a `.complete` file); nothing happens when `folder` is complete already. Returns `folder`."""
+    if not (folder / _COMPLETE).is_file():
+        partial = folder.with_name(f"{folder.name}.tmp-{os.getpid()}")
+        shutil.rmtree(partial, ignore_errors=True)
+        render(partial)
+        (partial / _COMPLETE).touch()
+        shutil.rmtree(folder, ignore_errors=True)
+        os.replace(partial, folder)
+    return folder
+
+
 class SyntheticDataModule(VODataModule):
     """The embedded default: synthetic sequences rendered on first use (no download), read with the
     KITTI or TUM reader of their layout.
@@ -252,15 +266,8 @@ class SyntheticDataModule(VODataModule):
 
     def generate(self) -> Path:
         """Render the dataset unless it is complete already; returns its folder."""
-        if not (self.folder / _COMPLETE).is_file():
-            partial = self.folder.with_name(f"{self.folder.name}.tmp-{os.getpid()}")
-            shutil.rmtree(partial, ignore_errors=True)
-            generate(partial, self.layout, self.count, self.frames, self.image_size, self.seed, self.motion,
-                     self.textureless_fraction)
-            (partial / _COMPLETE).touch()
-            shutil.rmtree(self.folder, ignore_errors=True)
-            os.replace(partial, self.folder)
-        return self.folder
+        return render_once(self.folder, lambda out: generate(out, self.layout, self.count, self.frames, self.image_size,
+                                                             self.seed, self.motion, self.textureless_fraction))
 
     def read_sequence(self, name: str) -> Sequence:
         folder = self.generate()
@@ -379,3 +386,34 @@ class ChairsDataModule(L.LightningDataModule):
         dataset = ChairsDataset(self.root, self.val_split)
         return DataLoader(dataset, batch_size=self.batch_size, sampler=EpochSampler(len(dataset), shuffle=False),
                           num_workers=self.num_workers)
+
+
+class SyntheticFlowDataModule(ChairsDataModule):
+    """FlyingChairs-like pairs with exact optical flow, rendered on first use (`dvo synth --flow`): the
+    paper's FlyingChairs pretraining of the encoder on data the renderer makes.
+
+    The pairs live in `root/flow-<motion>-<pairs>-<H>x<W>-seed<seed>-gap<gap>`, rendered into a temporary
+    folder renamed when complete, and are read by the FlyingChairs reader.
+
+    Args:
+        root: parent folder of the rendered sets.
+        pairs: number of pairs (the last 10 % validate).
+        image_size: [H, W] (multiples of 64 for FlowNetS).
+        seed: rendering seed (use another than the VO data's, so that no scene is shared).
+        motion: "car" or "handheld".
+        gap: frames between the two images of a pair.
+        batch_size, num_workers: see `ChairsDataModule`.
+    """
+
+    def __init__(self, root: str = "data/synthetic", pairs: int = 1000, image_size: list[int] | None = None,
+                 seed: int = 100, motion: str = "car", gap: int = 1, batch_size: int = 16,
+                 num_workers: int = 0) -> None:
+        size = list(SYNTH_IMAGE_SIZE if image_size is None else image_size)
+        folder = Path(root) / f"flow-{motion}-{pairs}-{size[0]}x{size[1]}-seed{seed}-gap{gap}"
+        super().__init__(str(folder), batch_size, num_workers)
+        self.pairs, self.size, self.seed, self.motion, self.gap = pairs, tuple(size), seed, motion, gap
+
+    def prepare_data(self) -> None:
+        """Render the pairs unless they are complete already."""
+        render_once(Path(self.root), lambda out: generate_flow(out, self.pairs, self.size, self.seed, self.motion,
+                                                               self.gap))
