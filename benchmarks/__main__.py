@@ -1,6 +1,7 @@
 """Run every `benchmarks/bench_*.py` module and write `benchmarks/results.json` and `results.md`.
 
-Each module defines `run() -> list[Result]`. `python -m benchmarks metrics model` runs only those.
+Each module defines `run() -> list[Result]`. `python -m benchmarks metrics model` runs only those and
+keeps the other suites' figures of the previous `results.json`.
 """
 
 from __future__ import annotations
@@ -28,6 +29,10 @@ def _modules(selected: list[str]) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     selected = list(sys.argv[1:] if argv is None else argv)
     results = []
+    previous = HERE / "results.json"
+    if selected and previous.is_file():  # keep the suites not run now
+        kept = json.loads(previous.read_text())["results"]
+        results = [r for r in kept if r["suite"] not in {n.removeprefix("bench_") for n in _modules(selected)}]
     for name in _modules(selected):
         start = time.perf_counter()
         module = importlib.import_module(f"benchmarks.{name}")
