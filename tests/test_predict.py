@@ -85,7 +85,8 @@ def test_predict_seq_on_synthetic_with_attention(run: Path, tiny_synthetic: dict
     summary = json.loads((tmp_path / "02.json").read_text())
     assert summary["frames"] == frames and summary["fps"] > 0
     record = AttentionRecord.load(tmp_path / "02_attention.npz")
-    assert record.alpha.shape == (frames, 11) and record.beta.shape[:2] == (frames, 11)
+    slots = 5  # the demo preset's memory_size
+    assert record.alpha.shape == (frames, slots) and record.beta.shape[:2] == (frames, slots)
     assert np.isnan(record.alpha[0]).all() and np.isfinite(record.alpha[1:]).any(axis=1).all()
     filled = record.slot_frame[1:] >= 0
     np.testing.assert_allclose(np.where(filled, record.alpha[1:], 0).sum(1), 1, atol=1e-5)  # a softmax per frame

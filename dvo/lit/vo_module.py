@@ -79,9 +79,6 @@ class VOModule(L.LightningModule):
             one when it starts training (staged training); unlike `--ckpt_path`, the step count, optimiser and
             schedule start afresh. Tensors it lacks (new modules) keep their initialisation.
         init_lr_scale: learning-rate multiplier of the tensors taken from `init_from` (the new ones get `lr`).
-        freeze_init_bn: the batch-norm layers taken from `init_from` keep its running statistics (they stay in
-            eval mode while training): windows of consecutive frames have other batch statistics than the
-            random pairs of stage 1.
         eval_seq_len: window length of the sliding-window evaluation over whole sequences; None takes
             the training windows' length (`datamodule.seq_len`), else 11.
     """
@@ -107,7 +104,6 @@ class VOModule(L.LightningModule):
         min_lr_ratio: float = 0.0,
         init_from: str | None = None,
         init_lr_scale: float = 1.0,
-        freeze_init_bn: bool = False,
         eval_seq_len: int | None = None,
     ) -> None:
         super().__init__()
@@ -128,7 +124,6 @@ class VOModule(L.LightningModule):
                                  min_lr_ratio)
         self.metrics = nn.ModuleDict({split: SequenceMetrics() for split in ("val", "test")})
         self._initialised: set[str] = set()  # names of the parameters taken from `init_from`
-        self._frozen_bn: list[nn.Module] = []  # its batch-norm layers, with `freeze_init_bn`
         self._occupancy = [0.0, 0.0]  # stored states, steps of the evaluation windows since the last log
 
     @property
@@ -148,9 +143,6 @@ class VOModule(L.LightningModule):
         if stage == "fit" and self.hparams.init_from:
             loaded = set(load_network_weights(self.network, self.hparams.init_from))
             self._initialised = {f"network.{n}" for n, _ in self.network.named_parameters() if n in loaded}
-            if self.hparams.freeze_init_bn:
-                self._frozen_bn = [m for n, m in self.network.named_modules()
-                                   if isinstance(m, nn.modules.batchnorm._BatchNorm) and f"{n}.running_mean" in loaded]
         stats = self.network.stats
         untrained = stage == "fit" or self.trainer.ckpt_path is None
         if self.hparams.standardize and not bool(stats.fitted) and untrained:
@@ -161,13 +153,6 @@ class VOModule(L.LightningModule):
             path = Path(self.trainer.default_root_dir) / "target_stats.json"
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(json.dumps(stats.as_dict(), indent=1) + "\n")
-
-    def train(self, mode: bool = True) -> VOModule:
-        """`nn.Module.train`, keeping the frozen batch-norm layers (`freeze_init_bn`) in eval mode."""
-        super().train(mode)
-        for module in self._frozen_bn:
-            module.eval()
-        return self
 
     # ----------------------------------------------------------------------------------- data
     def on_after_batch_transfer(self, batch: dict[str, Any], dataloader_idx: int) -> dict[str, Any]:
