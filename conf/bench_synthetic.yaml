@@ -29,6 +29,8 @@ model:
         memory_size: 11
         theta_rot: 0.005  # KITTI's
         theta_trans: 0.6
+        head_norm: layer  # as the first benchmark ran
+    loss: paper  # the first benchmark's recipe (docs/results.md), kept to reproduce it
     rotation_weight: {kitti: 100.0, tum: 1.0}
     memory_thresholds: {tum: [0.01, 0.01]}  # [theta_rot rad, theta_trans m], the paper's TUM values
     lr: 1.0e-3

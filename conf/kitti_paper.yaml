@@ -26,6 +26,7 @@ model:
         theta_rot: 0.005
         theta_trans: 0.6
         encoder_weights: null
+    loss: paper  # the paper's L_local + L_global (docs/model.md, "Losses")
     rotation_weight: {kitti: 100.0, tum: 1.0}
     lr: 1.0e-4
     betas: [0.9, 0.99]

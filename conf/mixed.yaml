@@ -17,6 +17,7 @@ model:
     network:
       class_path: dvo.model.network.AdaptiveMemoryVO
       init_args: {mode: full, width: 1.0, theta_rot: 0.005, theta_trans: 0.6}
+    loss: paper  # the paper's L_local + L_global (docs/model.md, "Losses")
     rotation_weight: {kitti: 100.0, tum: 1.0}
     memory_thresholds: {tum: [0.01, 0.01]}  # [theta_rot rad, theta_trans m], the paper's TUM values
 data:

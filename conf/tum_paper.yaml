@@ -22,6 +22,7 @@ model:
         memory_size: 11
         theta_rot: 0.01
         theta_trans: 0.01
+    loss: paper  # the paper's L_local + L_global (docs/model.md, "Losses")
     lr: 1.0e-4
     decay_every: 60000
 data:

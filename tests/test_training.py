@@ -118,3 +118,15 @@ def test_test_subcommand_writes_test_metrics(tiny_fit_args):
     results = json.loads((_runs(tiny_fit_args) / "t" / "results.json").read_text())
     assert {"test/t_rel", "test/r_rel", "test/ate"} <= set(results["test"])
     assert any(k.startswith("test/t_rel/") for k in results["test"])
+
+
+CONF = Path(__file__).parents[1] / "conf"
+PRESETS = sorted(str(p) for pattern in ("*.yaml", "stages/*.yaml") for p in CONF.glob(pattern))
+
+
+@pytest.mark.parametrize("preset", PRESETS, ids=[Path(p).name for p in PRESETS])
+def test_every_preset_parses(preset, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["fit", "--config", preset, "--print_config"])
+    assert exit_info.value.code == 0
+    assert "class_path" in capsys.readouterr().out
