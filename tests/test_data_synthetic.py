@@ -117,3 +117,23 @@ def test_parallel_rendering_writes_the_same_files(tmp_path) -> None:
     assert len(files) > 8
     for name in files:
         assert (tmp_path / "w1" / name).read_bytes() == (tmp_path / "w2" / name).read_bytes(), name
+
+
+def test_synth_refuses_a_dataset_root_that_holds_data(shared_data, tmp_path, capsys) -> None:
+    """`dvo synth --out` at a KITTI root with real poses: a one-line error, the poses untouched."""
+    import shutil
+
+    from dvo.cli import main
+
+    root = tmp_path / "kitti"
+    (root / "poses").mkdir(parents=True)
+    shutil.copy(shared_data / "trajectories" / "kitti_gt" / "00.txt", root / "poses" / "00.txt")
+    before = (root / "poses" / "00.txt").read_bytes()
+    args = ["synth", "--out", str(root), "--sequences", "1", "--frames", "3", "--size", "16x48"]
+    assert main(args) == 2
+    assert "--out is not empty" in capsys.readouterr().err
+    assert (root / "poses" / "00.txt").read_bytes() == before
+    (tmp_path / "file").write_text("x")
+    assert main([*args[:2], str(tmp_path / "file"), *args[3:]]) == 2
+    assert "is a file" in capsys.readouterr().err
+    assert main([*args, "--force"]) == 0  # asked for: it writes its own files

@@ -1,13 +1,14 @@
 """`dvo synth`: render a synthetic dataset in the KITTI or TUM layout, or flow pairs in the FlyingChairs one.
 
     dvo synth --out data/synthetic/kitti --layout kitti --sequences 3 --frames 300 --size 64x192 \\
-        --seed 0 --motion car [--textureless-fraction 0.1]
+        --seed 0 --motion car [--textureless-fraction 0.1] [--force]
     dvo synth --flow --out data/synthetic/chairs --pairs 1000 --size 384x512 --seed 0 --motion car \\
         [--gap 2] [--force]
 
 `--flow` writes `data/NNNNN_img1.ppm`, `_img2.ppm`, `_flow.flo` (exact flow) and
 `FlyingChairs_train_val.txt` (the last 10 % val) instead of sequences; `--layout`, `--sequences` and
-`--frames` do not apply to it. It refuses a non-empty `--out` unless `--force`, and deletes nothing.
+`--frames` do not apply to it. Both forms refuse an `--out` that is a file, or a non-empty folder unless
+`--force` (a dataset root named by mistake keeps its poses), and delete nothing.
 """
 
 from __future__ import annotations
@@ -52,7 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
     flow.add_argument("--flow", action="store_true", help="write image pairs with their exact optical flow")
     flow.add_argument("--pairs", type=_positive, default=DEFAULT_PAIRS, help="number of pairs")
     flow.add_argument("--gap", type=_positive, default=1, help="frames between the two images of a pair")
-    flow.add_argument("--force", action="store_true", help="write into a non-empty --out")
+    parser.add_argument("--force", action="store_true",
+                        help="write into a non-empty --out (replacing same-named files; nothing is deleted)")
     return parser
 
 
@@ -73,7 +75,7 @@ def main(argv: list[str]) -> int:
         return 0
     start = time.perf_counter()
     folders = generate(args.out, args.layout, args.sequences, args.frames, args.size, args.seed, args.motion,
-                       args.textureless_fraction)
+                       args.textureless_fraction, force=args.force)
     print(f"dvo synth: wrote {len(folders)} sequences x {args.frames} frames ({args.layout} layout) to {args.out}"
           f" in {time.perf_counter() - start:.1f} s")
     return 0

@@ -462,7 +462,8 @@ def write_tum_sequence(root: Path, name: str, sequence: SyntheticSequence, epoch
 
 
 def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tuple[int, int], seed: int,
-             motion: str, textureless_fraction: float = 0.0, workers: int | None = None) -> list[Path]:
+             motion: str, textureless_fraction: float = 0.0, workers: int | None = None,
+             force: bool = False) -> list[Path]:
     """Render `sequences` sequences of `frames` frames into `out` in the KITTI or TUM layout.
 
     Sequence i is named `NN` = `i:02d` and uses seed `seed * SEED_STRIDE + i`. Returns the folders written.
@@ -470,8 +471,12 @@ def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tu
     several threads spend far more time synchronising than computing (measured 20x slower on 2 busy
     cores). Sequences render in parallel in `workers` processes (default: one per core, at most one per
     sequence); the output does not depend on the count.
+
+    Raises:
+        ConfigError: `out` is a file, or a non-empty folder and not `force` (`check_out`).
     """
     out = Path(out)
+    check_out(out, force)
     jobs = [(out, layout, i, frames, tuple(size), motion, seed * SEED_STRIDE + i, textureless_fraction)
             for i in range(sequences)]
     workers = min(len(jobs), workers or os.cpu_count() or 1)
@@ -644,14 +649,24 @@ def val_count(pairs: int) -> int:
     return min(pairs - 1, max(1, round(VAL_FRACTION * pairs)))
 
 
-def _check_flow_out(out: Path, pairs: int, force: bool) -> None:
-    """Refuse a non-empty `out` (unless `force`), and pairs on disk that this run would not overwrite."""
+def check_out(out: Path, force: bool) -> bool:
+    """Refuse an `out` that is a file, or a non-empty folder unless `force`; True if it holds anything.
+
+    A dataset root pointed at by mistake (real KITTI sequences, their poses) is never written into silently.
+    """
     if out.exists() and not out.is_dir():
         raise ConfigError(f"{out}: --out is a file, not a folder")
     if not out.is_dir() or not any(out.iterdir()):
-        return
+        return False
     if not force:
         raise ConfigError(f"{out}: --out is not empty (--force writes into it, replacing same-named files)")
+    return True
+
+
+def _check_flow_out(out: Path, pairs: int, force: bool) -> None:
+    """`check_out`, and refuse pairs on disk that this run would not overwrite."""
+    if not check_out(out, force):
+        return
     ours = {pair_paths(out, number)[0] for number in range(1, pairs + 1)}
     stale = sorted(set((out / DATA_DIR).glob(f"*{IMAGE_SUFFIXES[0]}")) - ours)
     if stale:
