@@ -27,6 +27,7 @@ from rich.table import Table
 from dvo import plots
 from dvo.errors import DataError
 from dvo.geometry import AlignMode
+from dvo.jsonfile import without_nan
 from dvo.metrics.ate import AbsoluteTrajectoryError, ate_errors
 from dvo.metrics.kitti import KittiDrift
 from dvo.metrics.motion import MotionCorrelation
@@ -242,15 +243,6 @@ def _write_plots(folder: Path, pairs: Pairs, result: dict, fmt: str, align: Alig
         plots.save(plots.drift_vs_speed(pooled["per_speed"], POOLED_LABEL[fmt]), folder / "drift_vs_speed.png")
 
 
-def _without_nan(value):
-    """`value` with every float nan (a value without segments or pairs) replaced by None (JSON null)."""
-    if isinstance(value, dict):
-        return {k: _without_nan(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_without_nan(v) for v in value]
-    return None if isinstance(value, float) and math.isnan(value) else value
-
-
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="dvo evaluate", description=__doc__.split("\n\n")[0])
     parser.add_argument("--gt", type=Path, help="ground-truth trajectory file")
@@ -302,7 +294,7 @@ def main(argv: list[str]) -> int:
         out = {"format": args.format, "align": align.value}
         out |= result if directory else result["sequences"][SINGLE]
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(_without_nan(out), indent=2) + "\n")
+        args.json.write_text(json.dumps(without_nan(out), indent=2) + "\n")
     if args.plots:
         _write_plots(args.plots, pairs, result, args.format, align, directory)
     return 0

@@ -43,9 +43,12 @@ def test_run_name_is_deterministic_and_relaunch_resumes(tiny_fit_args, capsys):
     assert main(["fit", *tiny_fit_args]) == 0
     (run,) = (_runs(tiny_fit_args)).iterdir()
     assert run.name.startswith("demo-")
+    before = json.loads((run / "results.json").read_text())["fit"]
     assert main(["fit", *tiny_fit_args]) == 0  # finished: resumes at step 6 and stops at once
     assert f"resuming {run.name}" in capsys.readouterr().err
     assert torch.load(run / "checkpoints" / "last.ckpt", weights_only=False)["global_step"] == 6
+    after = json.loads((run / "results.json").read_text(), parse_constant=lambda c: pytest.fail(f"bare {c}"))
+    assert after["fit"]["val"] == before["val"] != {}  # the relaunch validated nothing and kept the values
 
 
 class CrashError(RuntimeError):

@@ -19,6 +19,7 @@ import torch
 from lightning.pytorch.loggers import WandbLogger
 from lightning.pytorch.trainer.states import TrainerFn
 
+from dvo.jsonfile import write_json
 from dvo.lit.evaluation import evaluate_sequences
 from dvo.model.network import Mode
 
@@ -81,15 +82,21 @@ class ResultsCallback(L.Callback):
         path = Path(trainer.default_root_dir) / "results.json"
         results = json.loads(path.read_text()) if path.is_file() else {}
         results[key] = values
-        tmp = path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
-        tmp.replace(path)
+        write_json(path, results)
+
+    def _previous(self, trainer: L.Trainer, key: str) -> dict[str, Any]:
+        """The `key` entry of `results.json` before this launch wrote it, or {}."""
+        path = Path(trainer.default_root_dir) / "results.json"
+        return json.loads(path.read_text()).get(key, {}) if path.is_file() else {}
 
     def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         finished = not trainer.interrupted and (trainer.max_steps < 0 or trainer.global_step >= trainer.max_steps)
         status = "finished" if finished else "stopped"
-        values = {"status": status, "global_step": trainer.global_step, "val": _split_metrics(trainer, "val/"),
-                  "time_to_accuracy": self._reached}
+        previous = self._previous(trainer, "fit")
+        # A relaunch of a finished run validates nothing: it keeps what the earlier launches measured.
+        values = {"status": status, "global_step": trainer.global_step,
+                  "val": _split_metrics(trainer, "val/") or previous.get("val", {}),
+                  "time_to_accuracy": self._reached or previous.get("time_to_accuracy")}
         self._update(trainer, "fit", values)
 
     def on_test_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
