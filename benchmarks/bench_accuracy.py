@@ -1,8 +1,8 @@
 """Time to accuracy: steps and seconds until the network reads motion, the standardised loss against the paper's.
 
 Stage 1 of the demo recipe (`conf/stages/demo_pairs.yaml`: Tracking on random pairs, the demo's data) is
-trained twice, identical but for `model.init_args.loss` (`standardized`, the default, and `paper`: plain
-norms with k = 100), for `MAX_STEPS` steps with a validation every `VAL_EVERY` steps. Each run's
+trained twice, identical but for `model.init_args.loss` (`paper`, the default: plain norms with k = 100 on
+the network's standardised outputs, and `standardized`: squared errors in units of the data's spread), for `MAX_STEPS` steps with a validation every `VAL_EVERY` steps. Each run's
 `results.json` records `time_to_accuracy`: the step and the seconds (of training and validation) of the
 first validation at which both the per-frame speed and the yaw-rate correlation on the validation
 sequences reach 0.9 (`dvo.lit.callbacks.ACCURACY_TARGET`); a run that never does reports NaN and its best
@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PRESET = ROOT / "conf" / "stages" / "demo_pairs.yaml"
 RUNS = Path(__file__).resolve().parent / "runs"
 MAX_STEPS, VAL_EVERY = 1500, 100  # the demo stage 1 length (the cosine schedule ends there)
-LOSSES = ("standardized", "paper")
+LOSSES = ("paper", "standardized")
 
 
 def _spec(loss: str) -> RunSpec:

@@ -4,9 +4,9 @@
 # `--model.init_args.init_from runs/demo-pairs`; without it this preset trains from scratch. Synthetic
 # KITTI-layout data (40 training and 4 test sequences of 200 frames, car-like motion, 64x192), width 1/8, CPU.
 # Refining predicts a correction of the composed Tracking poses (`refining_output: residual`; predicting
-# P_{0,t} itself, the paper's form, reached t_rel 21 % where this reached 8 %: docs/model.md). Standardised
-# loss with three equal terms (Tracking's relative poses, Refining's absolute poses, the relative poses
-# implied by consecutive Refining poses); the pretrained tensors learn at 0.3 x lr.
+# P_{0,t} itself, the paper's form, reached t_rel 21 % where this reached 8 %: docs/model.md). The
+# standardised loss with three equal terms (Tracking's relative poses, Refining's absolute poses, the
+# relative poses implied by consecutive Refining poses); the pretrained tensors learn at 0.3 x lr.
 # Memory: thresholds scaled to the synthetic car (1.22 m per frame; the paper's 0.6 m would store 95 % of
 # the states) so that Remembering keeps about half of them, in 5 slots (docs/model.md, "Remembering").
 seed_everything: 0
@@ -35,7 +35,7 @@ model:
         theta_trans: 2.5
     init_from: null  # make demo: runs/demo-pairs, stage 1 (docs/training.md, "Staged training")
     init_lr_scale: 0.3
-    loss: standardized
+    loss: standardized  # docs/model.md, "Losses"
     loss_weights: {local: 1.0, global: 1.0, implied: 1.0}
     optimizer: adamw
     lr: 1.0e-3

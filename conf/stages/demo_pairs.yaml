@@ -1,7 +1,9 @@
 # Stage 1 of the demo recipe (docs/training.md, "Staged training"): Tracking alone on random pairs.
 # Windows of T = 2 frames (one pair each) shuffled over all training sequences, 32 pairs a batch: the
 # gradient of each step averages many unrelated motions, where 4 windows of 10 consecutive pairs average
-# a few nearly equal ones. Standardised loss, FlowNetS-BN encoder, AdamW with warm-up and cosine decay.
+# a few nearly equal ones. The standardised loss, FlowNetS-BN encoder (from stage 0,
+# `conf/stages/demo_flow.yaml`, when `make demo` runs it), batch-normalised heads, AdamW with warm-up and
+# cosine decay.
 # Stage 2 (`conf/demo.yaml`) starts the full network from this run's weights (`init_from`).
 seed_everything: 0
 trainer:
@@ -23,7 +25,7 @@ model:
         width: 0.125
         batch_norm: true
         head_norm: batch
-    loss: standardized
+    loss: standardized  # generalised better to unseen seeds than the paper's (docs/model.md, "Losses")
     loss_weights: {local: 1.0, global: 0.0, implied: 0.0}
     optimizer: adamw
     lr: 1.0e-3

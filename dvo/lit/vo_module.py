@@ -48,7 +48,7 @@ class NonFiniteLossError(RuntimeError):
 
 
 class VOModule(L.LightningModule):
-    """Visual odometry training: the standardised or the paper's loss, Adam(W), schedules, trajectory metrics.
+    """Visual odometry training: the paper's or the standardised loss, Adam(W), schedules, trajectory metrics.
 
     The encoder's FlowNetS weights (FlyingChairs pretraining) are an option of the network:
     `network.init_args.encoder_weights`.
@@ -56,8 +56,9 @@ class VOModule(L.LightningModule):
     Args:
         network: the network (injected; `dvo.model.network.AdaptiveMemoryVO`).
         augmentation: device-side augmentation of training batches (also converts uint8 to float).
-        loss: "standardized" (default: errors in units of the training split's spread, `dvo.model.losses`)
-            or "paper" (L_local + L_global with plain norms and the rotation weight k).
+        loss: "paper" (default: L_local + L_global with plain norms and the rotation weight k, on the
+            network's standardised outputs) or "standardized" (errors in units of the training split's
+            spread, three terms; `dvo.model.losses`).
         loss_weights: weights {local, global, implied} of the standardised loss's terms (default 1 each).
         penalty: "mse" or "huber", the standardised loss's penalty.
         standardize: fit the network's target statistics to the training split when a run starts from
@@ -87,7 +88,7 @@ class VOModule(L.LightningModule):
         self,
         network: AdaptiveMemoryVO,
         augmentation: Augmentation | None = None,
-        loss: str = "standardized",
+        loss: str = "paper",
         loss_weights: dict[str, float] | None = None,
         penalty: str = "mse",
         standardize: bool = True,

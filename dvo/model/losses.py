@@ -1,11 +1,13 @@
-"""Losses: the paper's L_local + L_global (Sec. 3.5), the standardised loss that is the default, and
-FlowNetS's multi-scale EPE for pretraining.
+"""Losses: the paper's L_local + L_global (Sec. 3.5, the default), the standardised loss, and FlowNetS's
+multi-scale EPE for pretraining.
 
-Why two VO losses (docs/model.md, "Loss"): the paper's plain error norms with k = 100 give every sample
-the same gradient size, and on our data rotation outweighs translation about 64:1, mostly from
-sub-pixel pitch and roll wobble; at CPU budgets that network learns a constant. The standardised loss
-divides every component's error by its spread in the training split (`PoseStats`), so translation and
-rotation, relative and absolute poses, weigh by how much they vary.
+Why two VO losses (docs/model.md, "Losses"): on raw network outputs the paper's plain error norms with
+k = 100 made rotation outweigh translation about 64:1, mostly from sub-pixel pitch and roll wobble, and the
+first version learned a constant. The standardised loss divides every component's error by its spread in
+the training split (`PoseStats`). Measured once the network's outputs are standardised too (its heads
+predict `z`, `PoseStats` maps them to metres and radians) and the rest of the recipe is in place, the
+paper's loss learns as fast or faster, so it is the default; the standardised loss generalised better to
+unseen sequences in the demo, which uses it.
 """
 
 from __future__ import annotations
@@ -68,8 +70,8 @@ def vo_loss(
 class LossKind(str, Enum):
     """Which VO loss trains the network."""
 
-    STANDARDIZED = "standardized"  # the default: errors in units of the training split's spread
-    PAPER = "paper"  # L_local + L_global with plain norms and rotation weight k (Sec. 3.5)
+    PAPER = "paper"  # the default: L_local + L_global with plain norms and rotation weight k (Sec. 3.5)
+    STANDARDIZED = "standardized"  # errors in units of the training split's spread
 
 
 class Penalty(str, Enum):
