@@ -1,11 +1,12 @@
-"""Time to accuracy: steps and seconds until the network reads motion, the standardised loss against the paper's.
+"""Time to accuracy: steps and seconds until the network reads motion, the paper's loss against the standardised.
 
-Stage 1 of the demo recipe (`conf/stages/demo_pairs.yaml`: Tracking on random pairs, the demo's data) is
-trained twice, identical but for `model.init_args.loss` (`paper`, the default: plain norms with k = 100 on
-the network's standardised outputs, and `standardized`: squared errors in units of the data's spread), for `MAX_STEPS` steps with a validation every `VAL_EVERY` steps. Each run's
-`results.json` records `time_to_accuracy`: the step and the seconds (of training and validation) of the
-first validation at which both the per-frame speed and the yaw-rate correlation on the validation
-sequences reach 0.9 (`dvo.lit.callbacks.ACCURACY_TARGET`); a run that never does reports NaN and its best
+Stage 1 of the demo recipe (`conf/stages/demo_pairs.yaml`: Tracking on random pairs, the demo's data, a
+random encoder) is trained twice, identical but for `model.init_args.loss` (`paper`, the code's default:
+plain norms with k = 100 on the network's standardised outputs; `standardized`, the demo's: squared errors
+in units of the data's spread), for `MAX_STEPS` steps with a validation every `VAL_EVERY` steps. Each
+run's `results.json` records `time_to_accuracy`: the step and the seconds (of training and validation) of
+the first validation at which both the per-frame speed and the yaw-rate correlation on the validation
+sequences reach 0.9 (`dvo.lit.callbacks.ACCURACY_TARGET`); a run that never does reports NaN and its final
 correlations. The two runs go in parallel, one thread each, so their seconds compare.
 
 The runs live in `benchmarks/runs/` and resume, so an interrupted `make bench` continues them.

@@ -71,8 +71,11 @@ def test_ddp_two_processes_metric_equals_single_process(tiny_fit_args):
     assert len([k for k in single_val if k.startswith("val/t_rel/")]) == 2  # both sequences seen
     assert ddp_val.keys() == single_val.keys()
     assert all(math.isfinite(single_val[k]) for k in ("val/t_rel", "val/r_rel", "val/ate"))
-    for key in single_val:
-        assert ddp_val[key] == pytest.approx(single_val[key], rel=1e-5, nan_ok=True), key
+    for key in single_val:  # null: not measurable (a metric without data, written as JSON null)
+        if single_val[key] is None:
+            assert ddp_val[key] is None, key
+        else:
+            assert ddp_val[key] == pytest.approx(single_val[key], rel=1e-5), key
 
 
 def _tiny_grid_file(path: Path, args: list[str], body: str) -> Path:

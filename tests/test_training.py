@@ -88,13 +88,13 @@ def test_nan_loss_stops_with_the_step_and_keeps_the_last_good_checkpoint(tiny_fi
     assert main(["fit", *tiny_fit_args, "--name", "nan", "--trainer.max_steps", "3"]) == 0
     last = _runs(tiny_fit_args) / "nan" / "checkpoints" / "last.ckpt"
     good = _weights(last)
-    real = vo_module.vo_loss
+    real = vo_module.standardized_loss  # the demo preset's loss
 
     def poisoned(*args, **kwargs):
         losses = real(*args, **kwargs)
         return {**losses, "total": losses["total"] * float("nan")}
 
-    monkeypatch.setattr(vo_module, "vo_loss", poisoned)
+    monkeypatch.setattr(vo_module, "standardized_loss", poisoned)
     with pytest.raises(vo_module.NonFiniteLossError, match="at step 3"):
         main(["fit", *tiny_fit_args, "--name", "nan", "--trainer.max_steps", "6"])
     after = _weights(last)
