@@ -256,11 +256,37 @@ def _parser() -> argparse.ArgumentParser:
         choices=[m.value for m in AlignMode],
         help="alignment of the estimate (default: none for kitti, se3 for tum)",
     )
-    parser.add_argument("--max-dt", type=float, default=MAX_DT, help="TUM association tolerance, s")
-    parser.add_argument("--delta", type=float, default=RPE_DELTA, help="TUM RPE time delta, s")
+    parser.add_argument("--max-dt", type=_non_negative, default=MAX_DT, help="TUM association tolerance, s")
+    parser.add_argument("--delta", type=_positive_float, default=RPE_DELTA, help="TUM RPE time delta, s")
     parser.add_argument("--json", type=Path, help="write the results as JSON here")
     parser.add_argument("--plots", type=Path, help="write PNG plots into this folder")
     return parser
+
+
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    value = float(text)
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return value
+
+
+def _check_outputs(args: argparse.Namespace, inputs: list[Path]) -> None:
+    """Refuse outputs that would overwrite an input or cannot be written, before anything is computed."""
+    sources = {p.resolve() for p in inputs}
+    if args.json is not None:
+        if args.json.resolve() in sources:
+            raise DataError(f"{args.json}: --json is one of the input trajectories; it would be overwritten")
+        if args.json.is_dir():
+            raise DataError(f"{args.json}: --json is a folder; give a file name")
+    if args.plots is not None and args.plots.exists() and not args.plots.is_dir():
+        raise DataError(f"{args.plots}: --plots is a file; give a folder")
 
 
 def main(argv: list[str]) -> int:
@@ -276,6 +302,7 @@ def main(argv: list[str]) -> int:
         parser.error("--sequences belongs to the directory form")
     align = AlignMode(args.align) if args.align else DEFAULT_ALIGN[args.format]
     files = _sequence_files(args) if directory else {SINGLE: (args.gt, args.est)}
+    _check_outputs(args, [path for pair in files.values() for path in pair])
     pairs = {name: _read_pair(gt, est, args.format) for name, (gt, est) in files.items()}
     if args.format == "kitti":
         result = evaluate_kitti_sequences(pairs, align)

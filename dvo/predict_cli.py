@@ -199,6 +199,8 @@ def main(argv: list[str]) -> int:
     args = _parser().parse_args(argv)
     if args.chunk < 1:
         raise ConfigError(f"--chunk must be positive, got {args.chunk}")
+    if args.seq_len is not None and args.seq_len < 2:
+        raise ConfigError(f"--seq-len must be at least 2 (a window of one pair), got {args.seq_len}")
     raw = run_config(args.ckpt, args.config)
     module = load_module(args.ckpt, args.config, args.device)
     size = args.size or trained_size(raw)

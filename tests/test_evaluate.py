@@ -107,3 +107,27 @@ def test_kitti_json_has_the_motion_diagnostics_of_a_real_estimate(files, tmp_pat
                  "--json", str(out)]) == 0
     result = json.loads(out.read_text())
     assert result["speed_corr"] is None and result["yaw_corr"] is None  # not measurable: nothing varies
+
+
+def test_outputs_that_would_overwrite_an_input_or_cannot_be_written_are_refused(files, tmp_path, capsys):
+    est = tmp_path / "est.txt"
+    shutil.copy(files["orb00"], est)
+    before = est.read_bytes()
+    base = ["evaluate", "--gt", str(files["gt00"]), "--est", str(est), "--format", "kitti"]
+    assert main([*base, "--json", str(est)]) == 2
+    assert "--json is one of the input trajectories" in capsys.readouterr().err
+    assert est.read_bytes() == before
+    assert main([*base, "--json", str(tmp_path)]) == 2
+    assert "--json is a folder" in capsys.readouterr().err
+    assert main([*base, "--plots", str(est)]) == 2
+    assert "--plots is a file" in capsys.readouterr().err
+    assert est.read_bytes() == before
+
+
+@pytest.mark.parametrize("option", [["--delta", "0"], ["--delta", "-1"], ["--max-dt", "-1"]])
+def test_meaningless_tum_options_are_refused(files, option, capsys):
+    args = ["evaluate", "--gt", str(files["desk_gt"]), "--est", str(files["desk_mono"]), "--format", "tum", *option]
+    with pytest.raises(SystemExit) as exit_info:
+        main(args)
+    assert exit_info.value.code == 2
+    assert option[0] in capsys.readouterr().err

@@ -131,3 +131,15 @@ def test_real_tum_rpy_end_to_end(shared_data: Path, run: Path, tmp_path: Path) -
     gt = read_tum(shared_data / "tum" / name / "groundtruth.txt")
     metrics = evaluate_tum(gt, est)
     assert metrics["n_positions"] == len(sequence) and np.isfinite(metrics["rpe_trans"])
+
+
+def test_predict_seq_refuses_a_window_shorter_than_two_frames(run: Path, tiny_synthetic: dict[str, str], tmp_path,
+                                                             capsys) -> None:
+    from dvo.cli import main
+
+    root = next(Path(tiny_synthetic["root"]).glob("kitti-*"))
+    argv = ["predict-seq", "--ckpt", str(run / "checkpoints" / "last.ckpt"), "--dataset", "kitti", "--root", str(root),
+            "--sequences", "02", "--out", str(tmp_path / "out"), "--seq-len", "0"]
+    assert main(argv) == 2
+    assert "--seq-len must be at least 2" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

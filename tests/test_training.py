@@ -133,3 +133,4 @@ def test_every_preset_parses(preset, capsys):
         main(["fit", "--config", preset, "--print_config"])
     assert exit_info.value.code == 0
     assert "class_path" in capsys.readouterr().out
+
