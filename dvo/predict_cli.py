@@ -15,6 +15,7 @@ memory every `RSS_EVERY` frames) and with `--save-attention` `<seq>_attention.np
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import resource
 import sys
@@ -58,6 +59,19 @@ def run_config(ckpt: Path, config: Path | None = None) -> dict[str, Any]:
     return raw
 
 
+def without_initial_weights(raw: dict[str, Any]) -> dict[str, Any]:
+    """The run configuration without the files its network started from (`encoder_weights`, `init_from`):
+    the checkpoint's weights replace them, so a run still rebuilds after those files have moved."""
+    raw = copy.deepcopy(raw)
+    model = (raw.get("model") or {}).get("init_args") or {}
+    if "init_from" in model:
+        model["init_from"] = None
+    network = (model.get("network") or {}).get("init_args") or {}
+    if "encoder_weights" in network:
+        network["encoder_weights"] = None
+    return raw
+
+
 def instantiate(raw: dict[str, Any], key: str, base: type) -> Any:
     """Build the `key` section (`class_path` / `init_args`, nested) of a run configuration."""
     parser = ArgumentParser(exit_on_error=False)
@@ -76,7 +90,7 @@ def load_module(ckpt: str | Path, config: Path | None = None, device: str = "cpu
     ckpt = Path(ckpt)
     if not ckpt.is_file():
         raise DataError(f"{ckpt}: checkpoint not found")
-    raw = run_config(ckpt, config)
+    raw = without_initial_weights(run_config(ckpt, config))
     module = instantiate(raw, "model", L.LightningModule)
     if module.hparams.get("eval_seq_len") is None:
         module.hparams.eval_seq_len = (raw.get("data") or {}).get("init_args", {}).get("seq_len")

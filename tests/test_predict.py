@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+import yaml
 
 from dvo.attention import AttentionRecord
 from dvo.cli import main as dvo
@@ -143,3 +144,14 @@ def test_predict_seq_refuses_a_window_shorter_than_two_frames(run: Path, tiny_sy
     assert main(argv) == 2
     assert "--seq-len must be at least 2" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_run_rebuilds_after_the_weights_it_started_from_have_moved(run: Path, tmp_path: Path) -> None:
+    """`encoder_weights` (stage 0) and `init_from` (a previous stage) are not read: the checkpoint has the weights."""
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    config["model"]["init_args"]["network"]["init_args"]["encoder_weights"] = str(tmp_path / "moved" / "flow.ckpt")
+    config["model"]["init_args"]["init_from"] = str(tmp_path / "moved" / "stage1")
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(config))
+    module = load_module(run / "checkpoints" / "last.ckpt", tmp_path / "config.yaml")
+    state = torch.load(run / "checkpoints" / "last.ckpt", weights_only=True)["state_dict"]
+    torch.testing.assert_close(module.network.encoder.conv1[0].weight, state["network.encoder.conv1.0.weight"])
