@@ -1,5 +1,7 @@
 """KITTI reader: the real sample of sequence 06, the fake layout, and every kind of bad input."""
 
+import shutil
+
 import numpy as np
 import pytest
 import torch
@@ -105,3 +107,16 @@ def test_missing_calib_and_bad_times(tmp_path):
     (folder / "calib.txt").unlink()
     with pytest.raises(DataError, match=r"calib.txt: calibration file is missing"):
         kitti.read_sequence(tmp_path, "00")
+
+
+def test_a_sequence_without_times_loads_at_10_hz_with_a_warning(shared_data, tmp_path):
+    """Real KITTI 06 frames in a copy that lost times.txt: the frames are counted, timestamps at 10 Hz."""
+    source = shared_data / "kitti" / "dataset" / "sequences" / "06"
+    folder = tmp_path / "sequences" / "06"
+    folder.mkdir(parents=True)
+    (folder / "image_0").symlink_to(source / "image_0")
+    shutil.copy(source / "calib.txt", folder / "calib.txt")
+    with pytest.warns(UserWarning, match=r"times.txt is missing: timestamps of 51 frames at 10 Hz"):
+        sequence = kitti.read_sequence(tmp_path, "06", "image_0")
+    assert len(sequence.frames) == 51 and sequence.poses is None
+    np.testing.assert_allclose(sequence.timestamps[:3], [0.0, 0.1, 0.2])

@@ -4,11 +4,13 @@
 (some copies lost the labels). The intrinsics of camera `image_k` are the left 3x3 block of `Pk`. The
 ground-truth poses are those of camera 0 (KITTI publishes no others); monocular VO on `image_2` uses
 them unchanged, as the paper and common practice do. Sequences 11-21 have no poses: they load with
-`poses=None` for prediction.
+`poses=None` for prediction. A sequence without `times.txt` (some copies omit it) loads with a warning:
+its frames are the `NNNNNN.png` files, numbered from 0 without gaps, at KITTI's 10 Hz.
 """
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +25,7 @@ KITTI_TEST = ["03", "04", "05", "06", "07", "10"]  # the paper's test split
 CAMERAS = ("image_0", "image_1", "image_2", "image_3")
 PROJECTION_VALUES = 12  # a 3x4 row-major matrix per calib row
 FRAME_DIGITS = 6
+FRAME_RATE = 10.0  # Hz, KITTI's camera rate: the timestamps of a sequence without times.txt
 
 
 def read_times(path: Path) -> np.ndarray:
@@ -84,13 +87,19 @@ def read_sequence(root: str | Path, name: str, camera: str = "image_2") -> Seque
     folder = root / "sequences" / name
     if not folder.is_dir():
         raise DataError(f"{folder}: KITTI sequence {name} is missing")
-    timestamps = read_times(folder / "times.txt")
     image_dir = folder / camera
+    if (folder / "times.txt").is_file():
+        timestamps = read_times(folder / "times.txt")
+    else:
+        count = len(list(image_dir.glob("*.png")))
+        warnings.warn(f"{folder / 'times.txt'} is missing: timestamps of {count} frames at {FRAME_RATE:g} Hz",
+                      stacklevel=2)
+        timestamps = np.arange(count) / FRAME_RATE
     frames = [image_dir / f"{i:0{FRAME_DIGITS}d}.png" for i in range(len(timestamps))]
     for index, frame in enumerate(frames):
         if not frame.is_file():
             raise DataError(f"{frame}: image file is missing (frame {index} of sequence {name}, "
-                            f"{len(frames)} frames listed in times.txt)")
+                            f"{len(frames)} frames expected)")
     extra = sorted(set(image_dir.glob("*.png")) - set(frames))
     if extra:
         raise DataError(f"{extra[0]}: {len(extra)} frame file(s) beyond the {len(frames)} of times.txt")
