@@ -134,3 +134,13 @@ def test_every_preset_parses(preset, capsys):
     assert exit_info.value.code == 0
     assert "class_path" in capsys.readouterr().out
 
+
+
+@pytest.mark.parametrize(("key", "value"), [("batch_size", "0"), ("batch_size", "-1"), ("num_workers", "-1")])
+def test_loader_options_out_of_range_fail_before_anything_is_written(tiny_fit_args, key, value, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["fit", *tiny_fit_args, "--name", "bad", f"--data.init_args.{key}", value])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert f'Parser key "{key}"' in err and f"{value} does not conform" in err
+    assert not (_runs(tiny_fit_args) / "bad").exists()

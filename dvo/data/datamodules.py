@@ -1,7 +1,8 @@
 """LightningDataModules: KITTI, TUM, synthetic, FlyingChairs, and a weighted mix of VO datasets.
 
 Every constructor argument is a plain value (str, int, float, list, dict), so `dvo fit --config` YAML
-(LightningCLI / jsonargparse) configures them. Batches follow docs/architecture.md:
+(LightningCLI / jsonargparse) configures them; `batch_size` (>= 1) and `num_workers` (>= 0) are typed so
+that the parser refuses other values before anything is read, rendered or written. Batches follow docs/architecture.md:
 
 * `train_dataloader()`: windows of `seq_len` frames (`dvo.data.windows.WindowDataset`), shuffled;
 * `val_dataloader()`, `test_dataloader()`, `predict_dataloader()`: one **whole sequence** per batch
@@ -30,6 +31,8 @@ from typing import Any
 import lightning as L
 import torch
 from torch.utils.data import ConcatDataset, DataLoader, Dataset
+
+from jsonargparse.typing import NonNegativeInt, PositiveInt
 
 from dvo.data import kitti, tum
 from dvo.data.cache import FrameCache
@@ -103,7 +106,7 @@ class VODataModule(L.LightningDataModule):
 
     def __init__(self, train_sequences: list[str], val_sequences: list[str], test_sequences: list[str],
                  image_size: list[int], seq_len: int = 11, stride: int = 1, skips: list[int] | None = None,
-                 batch_size: int = 4, num_workers: int = 0, cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
+                 batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0, cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
         super().__init__()
         if image_size and (len(image_size) != 2 or min(image_size) < 1):
             raise ConfigError(f"image_size must be [H, W] with positive sizes, got {image_size}")
@@ -175,7 +178,7 @@ class KittiDataModule(VODataModule):
     def __init__(self, root: str = "data/kitti", train_sequences: list[str] | None = None,
                  val_sequences: list[str] | None = None, test_sequences: list[str] | None = None,
                  camera: str = "image_2", image_size: list[int] | None = None, seq_len: int = 11, stride: int = 1,
-                 skips: list[int] | None = None, batch_size: int = 4, num_workers: int = 0,
+                 skips: list[int] | None = None, batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
                  cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
         super().__init__(KITTI_TRAIN if train_sequences is None else train_sequences,
                          KITTI_TEST if val_sequences is None else val_sequences,
@@ -201,7 +204,7 @@ class TumDataModule(VODataModule):
     def __init__(self, root: str = "data/tum", train_sequences: list[str] | None = None,
                  val_sequences: list[str] | None = None, test_sequences: list[str] | None = None,
                  missing_gt: str = "drop", image_size: list[int] | None = None, seq_len: int = 11, stride: int = 1,
-                 skips: list[int] | None = None, batch_size: int = 4, num_workers: int = 0,
+                 skips: list[int] | None = None, batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
                  cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
         super().__init__(TUM_TRAIN if train_sequences is None else train_sequences,
                          TUM_TEST if val_sequences is None else val_sequences,
@@ -251,7 +254,7 @@ class SyntheticDataModule(VODataModule):
     def __init__(self, root: str = "data/synthetic", layout: str = "kitti", motion: str = "car", sequences: int = 4,
                  frames: int = 300, image_size: list[int] | None = None, seed: int = 0,
                  textureless_fraction: float = 0.0, val_count: int = 1, seq_len: int = 11, stride: int = 1,
-                 skips: list[int] | None = None, batch_size: int = 4, num_workers: int = 0,
+                 skips: list[int] | None = None, batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
                  cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
         size = list(SYNTH_IMAGE_SIZE if image_size is None else image_size)
         prefix = "" if layout == "kitti" else "rgbd_dataset_synth_"
@@ -306,8 +309,8 @@ class MixedDataModule(L.LightningDataModule):
 
     def __init__(self, components: dict[str, dict], image_size: list[int], weights: dict[str, float] | None = None,
                  epoch_size: int | None = None, seed: int = 0, seq_len: int = 11, stride: int = 1,
-                 skips: list[int] | None = None, batch_size: int = 4,
-                 num_workers: int = 0, cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
+                 skips: list[int] | None = None, batch_size: PositiveInt = 4,
+                 num_workers: NonNegativeInt = 0, cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
         super().__init__()
         if not components:
             raise ConfigError("MixedDataModule needs at least one component")
@@ -372,8 +375,8 @@ class ChairsDataModule(L.LightningDataModule):
         val_split: the split validated on ("val"; "train" where a list has no validation pairs).
     """
 
-    def __init__(self, root: str = "data/chairs/FlyingChairs_release", batch_size: int = 8,
-                 num_workers: int = 0, val_split: str = "val") -> None:
+    def __init__(self, root: str = "data/chairs/FlyingChairs_release", batch_size: PositiveInt = 8,
+                 num_workers: NonNegativeInt = 0, val_split: str = "val") -> None:
         super().__init__()
         self.root, self.batch_size, self.num_workers, self.val_split = root, batch_size, num_workers, val_split
 
@@ -406,8 +409,8 @@ class SyntheticFlowDataModule(ChairsDataModule):
     """
 
     def __init__(self, root: str = "data/synthetic", pairs: int = 1000, image_size: list[int] | None = None,
-                 seed: int = 100, motion: str = "car", gap: int = 1, batch_size: int = 16,
-                 num_workers: int = 0) -> None:
+                 seed: int = 100, motion: str = "car", gap: int = 1, batch_size: PositiveInt = 16,
+                 num_workers: NonNegativeInt = 0) -> None:
         size = list(SYNTH_IMAGE_SIZE if image_size is None else image_size)
         folder = Path(root) / f"flow-{motion}-{pairs}-{size[0]}x{size[1]}-seed{seed}-gap{gap}"
         super().__init__(str(folder), batch_size, num_workers)
