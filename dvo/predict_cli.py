@@ -97,7 +97,12 @@ def load_module(ckpt: str | Path, config: Path | None = None, device: str = "cpu
     state = load_foreign_checkpoint(ckpt)
     if "state_dict" not in state:
         raise DataError(f"{ckpt}: not a Lightning checkpoint (no state_dict)")
-    module.load_state_dict(state["state_dict"])
+    try:
+        module.load_state_dict(state["state_dict"])
+    except RuntimeError as err:  # missing, unexpected or mis-shaped tensors: torch lists them
+        where = config or ckpt.parent.parent / CONFIG_NAME
+        raise DataError(f"{ckpt}: the weights do not fit the network of {where} (width, mode, batch_norm, "
+                        f"head_norm?): {' '.join(str(err).split())[:600]}") from None
     return module.to(device).eval()
 
 

@@ -155,3 +155,19 @@ def test_a_run_rebuilds_after_the_weights_it_started_from_have_moved(run: Path, 
     module = load_module(run / "checkpoints" / "last.ckpt", tmp_path / "config.yaml")
     state = torch.load(run / "checkpoints" / "last.ckpt", weights_only=True)["state_dict"]
     torch.testing.assert_close(module.network.encoder.conv1[0].weight, state["network.encoder.conv1.0.weight"])
+
+
+def test_a_config_that_does_not_match_the_checkpoint_is_a_one_line_error(run: Path, tiny_synthetic: dict[str, str],
+                                                                       tmp_path: Path, capsys) -> None:
+    from dvo.cli import main
+
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    config["model"]["init_args"]["network"]["init_args"]["width"] = 0.125  # trained at 1/16
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(config))
+    root = next(Path(tiny_synthetic["root"]).glob("kitti-*"))
+    argv = ["predict-seq", "--ckpt", str(run / "checkpoints" / "last.ckpt"), "--config", str(tmp_path / "config.yaml"),
+            "--dataset", "kitti", "--root", str(root), "--sequences", "02", "--out", str(tmp_path / "out")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "the weights do not fit the network of" in err and "encoder.conv1.0.weight" in err
+    assert not (tmp_path / "out").exists()
