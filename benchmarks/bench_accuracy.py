@@ -7,7 +7,8 @@ in units of the data's spread), for `MAX_STEPS` steps with a validation every `V
 run's `results.json` records `time_to_accuracy`: the step and the seconds (of training and validation) of
 the first validation at which both the per-frame speed and the yaw-rate correlation on the validation
 sequences reach 0.9 (`dvo.lit.callbacks.ACCURACY_TARGET`); a run that never does reports NaN and its final
-correlations. The two runs go in parallel, one thread each, so their seconds compare.
+correlations. The two runs go in parallel, sharing the cores (`dvo.runner.shared_cores`), so their seconds
+compare.
 
 The runs live in `benchmarks/runs/` and resume, so an interrupted `make bench` continues them.
 """
@@ -20,7 +21,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from benchmarks.common import Result
-from dvo.runner import RunSpec, execute
+from dvo.runner import RunSpec, execute, shared_cores
 
 SUITE = "accuracy"
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,11 +51,11 @@ def _rows(loss: str, results: dict) -> list[Result]:
 
 
 def run() -> list[Result]:
-    env_threads = os.environ.setdefault("OMP_NUM_THREADS", "1")
     specs = [_spec(loss) for loss in LOSSES]
-    with ThreadPoolExecutor(len(specs)) as pool:
+    with shared_cores(len(specs)) as threads, ThreadPoolExecutor(len(specs)) as pool:
         results = list(pool.map(execute, specs))
+        threads = threads or os.environ.get("OMP_NUM_THREADS", "")
     rows = [row for loss, result in zip(LOSSES, results, strict=True) for row in _rows(loss, result)]
     for row in rows:
-        row.extra["threads_per_run"] = int(env_threads)
+        row.extra["threads_per_run"] = threads
     return rows

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -51,6 +52,31 @@ def load_foreign_checkpoint(path: str | Path) -> dict[str, Any]:
         raise CheckpointError(f"{path}: not a readable weights-only checkpoint ({err})") from err
 
 
+@dataclass
+class StateDifferences:
+    """How a checkpoint's tensors differ from a module's state dict (key order of each side kept).
+
+    Attributes:
+        missing: keys of the module the checkpoint lacks.
+        unexpected: keys of the checkpoint the module lacks.
+        mismatched: (key, checkpoint shape, module shape) of the keys both have with other shapes.
+    """
+
+    missing: list[str]
+    unexpected: list[str]
+    mismatched: list[tuple[str, tuple[int, ...], tuple[int, ...]]]
+
+
+def state_differences(own: dict[str, torch.Tensor], state: dict[str, torch.Tensor]) -> StateDifferences:
+    """Compare a checkpoint's `state` with a module's `own` state dict."""
+    return StateDifferences(
+        missing=[k for k in own if k not in state],
+        unexpected=[k for k in state if k not in own],
+        mismatched=[(k, tuple(state[k].shape), tuple(v.shape)) for k, v in own.items()
+                    if k in state and state[k].shape != v.shape],
+    )
+
+
 NETWORK_PREFIX = "network."  # the VO module's network in a Lightning checkpoint's state dict
 
 
@@ -84,10 +110,10 @@ def load_network_weights(network: torch.nn.Module, path: str | Path) -> list[str
                if k.startswith(NETWORK_PREFIX)}
     if not weights:
         raise CheckpointError(f"{path}: no network weights (`network.*` keys of a `dvo fit` checkpoint)")
-    own = network.state_dict()
-    unexpected = sorted(set(weights) - set(own))
-    mismatched = [f"{k} {tuple(v.shape)} in the checkpoint, {tuple(own[k].shape)} in the network"
-                  for k, v in weights.items() if k in own and v.shape != own[k].shape]
+    differences = state_differences(network.state_dict(), weights)
+    unexpected = sorted(differences.unexpected)
+    mismatched = [f"{k} {saved} in the checkpoint, {current} in the network"
+                  for k, saved, current in differences.mismatched]
     if unexpected or mismatched:
         parts = [f"{path}: the checkpoint's network does not fit this one (check width, mode, batch_norm)"]
         if unexpected:

@@ -17,15 +17,13 @@
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import time
 from pathlib import Path
-from typing import Any
 
 from rich.console import Console
 from rich.table import Table
 
+from dvo.jsonfile import without_nan, write_json
 from dvo.lit.cli import lightning_main
 from dvo.lit.run import RunDir
 from dvo.runner import read_results
@@ -40,18 +38,13 @@ AVERAGE_KEYS = {"t_rel": "test/t_rel_avg", "r_rel": "test/r_rel_avg", "speed_cor
                 "yaw_corr": "test/yaw_corr"}
 
 
-def _number(value: Any) -> float | None:
-    """A finite number, else None (JSON null)."""
-    return None if value is None or not math.isfinite(value) else float(value)
-
-
 def summary(test: dict[str, float]) -> dict[str, dict[str, float | None]]:
     """demo.json's entry of one network from its `results.json` test values."""
     sequences = sorted({k.split("/")[-1] for k in test if k.startswith("test/t_rel/")})
-    out = {"Avg": {q: _number(test.get(key)) for q, key in AVERAGE_KEYS.items()}}
+    out = {"Avg": {q: test.get(key) for q, key in AVERAGE_KEYS.items()}}
     for seq in sequences:
-        out[seq] = {q: _number(test.get(f"test/{q}/{seq}")) for q in QUANTITIES}
-    return out
+        out[seq] = {q: test.get(f"test/{q}/{seq}") for q in QUANTITIES}
+    return without_nan(out)
 
 
 def _table(untrained: dict[str, dict], trained: dict[str, dict]) -> Table:
@@ -100,7 +93,7 @@ def main(argv: list[str]) -> int:
               "trained": summary(read_results(trained).get("test", {}))}
     console.print(_table(result["untrained"], result["trained"]))
     result["wall_s"] = round(time.perf_counter() - start, 1)
-    (trained.root / "demo.json").write_text(json.dumps(result, indent=2) + "\n")
+    write_json(trained.root / "demo.json", result)
     console.print(f"results: {trained.root / 'demo.json'}")
     console.print(f"checkpoint: {trained.last_checkpoint}")
     console.print(f"trajectory plots: {trained.root / 'plots'}")

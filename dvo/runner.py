@@ -7,8 +7,11 @@ deterministic name, so that launching it again resumes it from `runs/<name>/chec
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -58,6 +61,20 @@ class RunSpec:
         if subcommand == "test":
             cmd += ["--ckpt_path", str(self.run.last_checkpoint)]
         return cmd
+
+
+@contextmanager
+def shared_cores(jobs: int) -> Iterator[str | None]:
+    """Runs launched inside share the cores: `OMP_NUM_THREADS` = cores // `jobs` for their subprocesses
+    (unless it is set already, or `jobs` is 1), restored afterwards. Yields the value set, or None."""
+    if jobs <= 1 or "OMP_NUM_THREADS" in os.environ:
+        yield None
+        return
+    os.environ["OMP_NUM_THREADS"] = threads = str(max(1, (os.cpu_count() or 1) // jobs))
+    try:
+        yield threads
+    finally:
+        del os.environ["OMP_NUM_THREADS"]
 
 
 def read_run_file(path: str | Path, kind: str, required: tuple[str, ...]) -> dict[str, Any]:

@@ -26,14 +26,13 @@ import argparse
 import csv
 import itertools
 import math
-import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from dvo.errors import ConfigError, DvoError
-from dvo.runner import RunSpec, execute, is_finished, read_results, read_run_file
+from dvo.runner import RunSpec, execute, is_finished, read_results, read_run_file, shared_cores
 
 SUMMARY_METRICS = ("t_rel", "r_rel", "rpe_trans", "rpe_rot", "ate")
 
@@ -144,9 +143,6 @@ def main(argv: list[str]) -> int:
     print(f"dvo sweep {sweep.name}: {len(cells)} cells, {len(cells) - len(todo)} finished, {len(todo)} to run")
     failures: list[str] = []
     jobs = max(1, args.jobs)
-    if jobs > 1 and "OMP_NUM_THREADS" not in os.environ:
-        os.environ["OMP_NUM_THREADS"] = str(max(1, (os.cpu_count() or 1) // jobs))
-        print(f"  {jobs} cells at a time, {os.environ['OMP_NUM_THREADS']} thread(s) each")
 
     def run(spec: RunSpec) -> None:
         try:
@@ -155,7 +151,9 @@ def main(argv: list[str]) -> int:
         except DvoError as err:
             failures.append(str(err))
 
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
+    with shared_cores(jobs) as threads, ThreadPoolExecutor(max_workers=jobs) as pool:
+        if threads:
+            print(f"  {jobs} cells at a time, {threads} thread(s) each")
         list(pool.map(run, todo))
     md, cs = write_summary(summary_rows(sweep, cells), Path(args.runs_dir) / sweep.name)
     print(md.read_text())

@@ -22,7 +22,7 @@ def launched(monkeypatch: pytest.MonkeyPatch) -> list[tuple[str, str | None]]:
     seen = []
     monkeypatch.setattr(sweep, "is_finished", lambda spec: False)
     monkeypatch.setattr(sweep, "execute", lambda spec: seen.append((spec.name, os.environ.get("OMP_NUM_THREADS"))))
-    monkeypatch.setattr(sweep.os, "cpu_count", lambda: 4)
+    monkeypatch.setattr(os, "cpu_count", lambda: 4)  # dvo.runner.shared_cores divides them
     monkeypatch.setenv("OMP_NUM_THREADS", "restored after the test")
     return seen
 

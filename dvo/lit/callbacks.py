@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -76,35 +77,32 @@ class ResultsCallback(L.Callback):
     def on_fit_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         self._start, self._reached = time.perf_counter(), None
 
-    def _update(self, trainer: L.Trainer, key: str, values: dict[str, Any]) -> None:
+    def _update(self, trainer: L.Trainer, key: str, values: Callable[[dict[str, Any]], dict[str, Any]]) -> None:
+        """`results[key] = values(results[key] or {})` in `results.json` (rank 0): one read, one atomic write."""
         if not trainer.is_global_zero:
             return
         path = Path(trainer.default_root_dir) / "results.json"
         results = json.loads(path.read_text()) if path.is_file() else {}
-        results[key] = values
+        results[key] = values(results.get(key, {}))
         write_json(path, results)
-
-    def _previous(self, trainer: L.Trainer, key: str) -> dict[str, Any]:
-        """The `key` entry of `results.json` before this launch wrote it, or {}."""
-        path = Path(trainer.default_root_dir) / "results.json"
-        return json.loads(path.read_text()).get(key, {}) if path.is_file() else {}
 
     def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         finished = not trainer.interrupted and (trainer.max_steps < 0 or trainer.global_step >= trainer.max_steps)
-        status = "finished" if finished else "stopped"
-        previous = self._previous(trainer, "fit")
-        # A relaunch of a finished run validates nothing: it keeps what the earlier launches measured.
-        values = {"status": status, "global_step": trainer.global_step,
-                  "val": _split_metrics(trainer, "val/") or previous.get("val", {}),
-                  "time_to_accuracy": self._reached or previous.get("time_to_accuracy")}
+
+        def values(previous: dict[str, Any]) -> dict[str, Any]:
+            # A relaunch of a finished run validates nothing: it keeps what the earlier launches measured.
+            return {"status": "finished" if finished else "stopped", "global_step": trainer.global_step,
+                    "val": _split_metrics(trainer, "val/") or previous.get("val", {}),
+                    "time_to_accuracy": self._reached or previous.get("time_to_accuracy")}
+
         self._update(trainer, "fit", values)
 
     def on_test_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
-        self._update(trainer, "test", _split_metrics(trainer, "test/"))
+        self._update(trainer, "test", lambda _: _split_metrics(trainer, "test/"))
 
     def on_validation_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if trainer.state.fn == TrainerFn.VALIDATING:  # `dvo validate`, not the validations during fit
-            self._update(trainer, "validate", _split_metrics(trainer, "val/"))
+            self._update(trainer, "validate", lambda _: _split_metrics(trainer, "val/"))
         elif trainer.state.fn == TrainerFn.FITTING and self._reached is None and not trainer.sanity_checking:
             values = _split_metrics(trainer, "val/")
             if all(values.get(k, -math.inf) >= ACCURACY_TARGET for k in ACCURACY_KEYS):

@@ -8,7 +8,6 @@ for KITTI-like sequences, TUM RPE for TUM-like ones, ATE for both) accumulate ov
 
 from __future__ import annotations
 
-import json
 import warnings
 from pathlib import Path
 from typing import Any
@@ -21,6 +20,7 @@ from torch import nn
 from dvo.checkpoint import load_network_weights
 from dvo.data.augment import Augmentation
 from dvo.errors import ConfigError
+from dvo.jsonfile import write_json
 from dvo.lit.evaluation import SequenceMetrics
 from dvo.lit.optim import OptimConfig
 from dvo.model.losses import LossKind, LossWeights, Penalty, standardized_loss, vo_loss
@@ -151,9 +151,8 @@ class VOModule(L.LightningModule):
             readers = datamodule.sequences("train")
             stats.fit([r.poses for r in readers if r.poses is not None], getattr(datamodule, "skips", [1]))
         if stage == "fit" and self.trainer.is_global_zero:
-            path = Path(self.trainer.default_root_dir) / "target_stats.json"
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps(stats.as_dict(), indent=1) + "\n")
+            Path(self.trainer.default_root_dir).mkdir(parents=True, exist_ok=True)
+            write_json(Path(self.trainer.default_root_dir) / "target_stats.json", stats.as_dict())
 
     # ----------------------------------------------------------------------------------- data
     def on_after_batch_transfer(self, batch: dict[str, Any], dataloader_idx: int) -> dict[str, Any]:

@@ -12,7 +12,7 @@ from pathlib import Path
 import torch
 from torch import nn
 
-from dvo.checkpoint import load_foreign_checkpoint
+from dvo.checkpoint import load_foreign_checkpoint, state_differences
 from dvo.errors import ConfigError
 from dvo.model.layers import conv, init_msra, scaled
 
@@ -128,13 +128,10 @@ def load_flownet_weights(encoder: FlowNetEncoder, source: str | Path | Mapping[s
     state = source.get("state_dict", source)
     state = _encoder_keys(state)
     own = encoder.state_dict()
-    missing = [k for k in own if k not in state and not k.endswith("num_batches_tracked")]
-    unexpected = [k for k in state if k not in own]
-    mismatched = [
-        f"{k} {tuple(state[k].shape)} != {tuple(v.shape)}"
-        for k, v in own.items()
-        if k in state and state[k].shape != v.shape
-    ]
+    differences = state_differences(own, state)
+    missing = [k for k in differences.missing if not k.endswith("num_batches_tracked")]
+    unexpected = differences.unexpected
+    mismatched = [f"{k} {saved} != {current}" for k, saved, current in differences.mismatched]
     if missing or unexpected or mismatched:
         raise WeightsError(name, missing, unexpected, mismatched)
     encoder.load_state_dict({**own, **state})
