@@ -1,5 +1,6 @@
 """Attention pictures and salience maps on a freshly initialised tiny network."""
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -70,3 +71,23 @@ def test_pictures_are_written(network: AdaptiveMemoryVO, frames: torch.Tensor, r
     paths = write_pictures(tmp_path, record, network, frames[:T], prefix="x-")
     assert sorted(paths) == ["channel", "salience", "temporal"]
     assert all(p.is_file() and p.stat().st_size > 1000 and p.name.startswith("x-") for p in paths.values())
+
+
+def test_temperature_sharpens_alpha() -> None:
+    from dvo.model.refining import Refining, attention_entropy, temporal_attention
+
+    torch.manual_seed(0)
+    G, slots = torch.randn(2, 4, 1, 3), torch.randn(2, 5, 4, 1, 3)
+    valid = torch.tensor([[True] * 5, [True, True, False, False, False]])
+    paper, sharp = temporal_attention(G, slots, valid), temporal_attention(G, slots, valid, 0.05)
+    ratio = paper[0].max() / paper[0].min()
+    assert ratio <= math.e ** 2 + 1e-4  # the paper's form: at most e^2 between two slots
+    assert sharp[0].max() / sharp[0].min() > 1e3 and (sharp[1, 2:] == 0).all()
+    entropy, uniform = attention_entropy(paper)
+    assert torch.allclose(uniform, torch.log(torch.tensor([5.0, 2.0])))
+    assert (entropy <= uniform + 1e-6).all() and (attention_entropy(sharp)[0] < entropy).all()
+    assert "temperature.log_tau" not in Refining(4, 8).state_dict()
+    learned = Refining(4, 8, temperature=0.5, learn_temperature=True)
+    assert learned.temperature().item() == pytest.approx(0.5)
+    with pytest.raises(ConfigError, match="attention_temperature must be > 0"):
+        Refining(4, 8, temperature=0.0)

@@ -90,3 +90,18 @@ def test_intrinsics_scale_with_resize(kitti_root):
     K = SequenceReader(sequence, (32, 48)).intrinsics.double().numpy()
     np.testing.assert_allclose(K[:2, 2], (sequence.intrinsics[:2, 2] + 0.5) * 2 - 0.5)
     assert K[0, 0] == pytest.approx(2 * sequence.intrinsics[0, 0])
+
+
+def test_synthetic_separate_test_set(tmp_path):
+    common = {"root": str(tmp_path / "synth"), "sequences": 3, "frames": 6, "image_size": [16, 32], "seq_len": 3,
+              "cache_dir": str(tmp_path / "cache")}
+    dm = SyntheticDataModule(**common, test_count=2, test_frames=9)
+    dm.prepare_data()
+    assert [r.name for r in dm.sequences("val")] == ["02"]
+    test = dm.sequences("test")
+    assert [r.name for r in test] == ["test-00", "test-01"] and [len(r) for r in test] == [9, 9]
+    # another seed: other motion than the training sequence of the same index
+    train0 = dm.read_sequence("00").poses
+    assert not np.allclose(dm.read_sequence("test-00").poses[:6], train0)
+    with pytest.raises(ConfigError, match="test_seed must differ from seed"):
+        SyntheticDataModule(**common, test_count=1, test_seed=0)

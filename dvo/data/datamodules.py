@@ -22,6 +22,8 @@ decodes the PNGs every time.
 
 from __future__ import annotations
 
+import dataclasses
+
 import os
 import shutil
 from collections.abc import Callable
@@ -236,7 +238,9 @@ class SyntheticDataModule(VODataModule):
 
     The data lives in `root/<layout>-<motion>-<sequences>x<frames>-<H>x<W>-seed<seed>-tl<fraction>`, so
     other generation settings never reuse stale frames; it is generated into a temporary folder renamed
-    when complete. The last `val_count` sequences form the val and test splits, the others train.
+    when complete. The last `val_count` sequences form the val split, the others train; the test split is the
+    val split, or, with `test_count` > 0, a separate dataset of `test_count` sequences of `test_frames` frames
+    rendered from `test_seed` (other streets, other motion, longer sequences), named `test-<name>`.
 
     Args:
         root: parent folder of the generated datasets.
@@ -247,36 +251,62 @@ class SyntheticDataModule(VODataModule):
         image_size: [H, W] rendered (and served).
         seed: generation seed.
         textureless_fraction: share of each sequence rendered without texture.
-        val_count: sequences held out for val/test.
+        val_count: sequences held out for val (and test, when `test_count` is 0).
+        test_count: sequences of the separate test set (0: none, test on the val sequences).
+        test_frames: frames per test sequence (default `frames`).
+        test_seed: generation seed of the test set (default `seed + 1`; must differ from `seed`).
         (the rest: see `VODataModule`)
     """
 
     def __init__(self, root: str = "data/synthetic", layout: str = "kitti", motion: str = "car", sequences: int = 4,
                  frames: int = 300, image_size: list[int] | None = None, seed: int = 0,
-                 textureless_fraction: float = 0.0, val_count: int = 1, seq_len: int = 11, stride: int = 1,
+                 textureless_fraction: float = 0.0, val_count: int = 1, test_count: NonNegativeInt = 0,
+                 test_frames: int | None = None, test_seed: int | None = None, seq_len: int = 11, stride: int = 1,
                  skips: list[int] | None = None, batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
                  cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
         size = list(SYNTH_IMAGE_SIZE if image_size is None else image_size)
-        prefix = "" if layout == "kitti" else "rgbd_dataset_synth_"
-        names = [f"{prefix}{i:02d}" for i in range(sequences)]
+        test_seed = seed + 1 if test_seed is None else test_seed
+        if test_count and test_seed == seed:
+            raise ConfigError(f"test_seed must differ from seed ({seed}): the test set would repeat the training streets")
+        names = synthetic_names(layout, sequences)
         held = names[len(names) - val_count :] if val_count else []
-        super().__init__(names[: len(names) - val_count], held, held, size, seq_len, stride, skips, batch_size,
+        test = [f"{TEST_PREFIX}{name}" for name in synthetic_names(layout, test_count)] if test_count else held
+        super().__init__(names[: len(names) - val_count], held, test, size, seq_len, stride, skips, batch_size,
                          num_workers, cache_dir)
-        self.layout, self.motion, self.count, self.frames = layout, motion, sequences, frames
-        self.seed, self.textureless_fraction = seed, textureless_fraction
-        self.folder = Path(root) / (f"{layout}-{motion}-{sequences}x{frames}-{size[0]}x{size[1]}-seed{seed}"
-                                    f"-tl{textureless_fraction:g}")
+        self.layout, self.motion, self.textureless_fraction = layout, motion, textureless_fraction
+        self.datasets = {"": (sequences, frames, seed)}  # name prefix -> (sequences, frames, seed)
+        if test_count:
+            self.datasets[TEST_PREFIX] = (test_count, test_frames or frames, test_seed)
+        self.folders = {prefix: Path(root) / (f"{layout}-{motion}-{count}x{n}-{size[0]}x{size[1]}-seed{s}"
+                                              f"-tl{textureless_fraction:g}")
+                        for prefix, (count, n, s) in self.datasets.items()}
+        self.folder = self.folders[""]
 
     def generate(self) -> Path:
-        """Render the dataset unless it is complete already; returns its folder."""
-        return render_once(self.folder, lambda out: generate(out, self.layout, self.count, self.frames, self.image_size,
-                                                             self.seed, self.motion, self.textureless_fraction))
+        """Render the datasets (training and, with `test_count`, test) unless complete; returns the training one."""
+        for prefix, (count, frames, seed) in self.datasets.items():
+            render_once(self.folders[prefix], lambda out, c=count, n=frames, s=seed: generate(
+                out, self.layout, c, n, self.image_size, s, self.motion, self.textureless_fraction))
+        return self.folder
 
     def read_sequence(self, name: str) -> Sequence:
-        folder = self.generate()
+        self.generate()
+        prefix = TEST_PREFIX if name.startswith(TEST_PREFIX) else ""
+        folder, stored = self.folders[prefix], name[len(prefix):]
         if self.layout == "kitti":
-            return kitti.read_sequence(folder, name, "image_2")
-        return tum.read_sequence(folder / name, "error")
+            sequence = kitti.read_sequence(folder, stored, "image_2")
+        else:
+            sequence = tum.read_sequence(folder / stored, "error")
+        return dataclasses.replace(sequence, name=name)
+
+
+TEST_PREFIX = "test-"  # names of the separate synthetic test set's sequences
+
+
+def synthetic_names(layout: str, count: int) -> list[str]:
+    """The names `dvo.data.synthetic.generate` gives `count` sequences of `layout`."""
+    prefix = "" if layout == "kitti" else "rgbd_dataset_synth_"
+    return [f"{prefix}{i:02d}" for i in range(count)]
 
 
 VO_DATAMODULES: dict[str, type[VODataModule]] = {

@@ -22,6 +22,7 @@ from dvo.data.augment import Augmentation
 from dvo.errors import ConfigError
 from dvo.jsonfile import write_json
 from dvo.lit.evaluation import SequenceMetrics
+from dvo.lit.memory_usage import MemoryUsage
 from dvo.lit.optim import OptimConfig
 from dvo.model.losses import LossKind, LossWeights, Penalty, standardized_loss, vo_loss
 from dvo.model.network import AdaptiveMemoryVO, VOOutput, choice
@@ -125,7 +126,7 @@ class VOModule(L.LightningModule):
                                  min_lr_ratio)
         self.metrics = nn.ModuleDict({split: SequenceMetrics() for split in ("val", "test")})
         self._initialised: set[str] = set()  # names of the parameters taken from `init_from`
-        self._occupancy = [0.0, 0.0]  # stored states, steps of the evaluation windows since the last log
+        self._memory_usage = MemoryUsage()  # of the evaluation windows since the last log
 
     @property
     def eval_seq_len(self) -> int:
@@ -233,20 +234,13 @@ class VOModule(L.LightningModule):
     def predict_sequence(self, frames: torch.Tensor, seq_len: int | None = None, dataset: str = "") -> torch.Tensor:
         """Trajectory of a whole sequence of `dataset` with sliding windows: frames (N,3,H,W) float -> poses (N,4,4)."""
         stream = StreamingVO(self.network, window=seq_len or self.eval_seq_len, thresholds=self.thresholds(dataset),
-                             on_window=self._count_stored)
+                             on_window=self._memory_usage)
         return stream.run(frames)
-
-    def _count_stored(self, start: int, new: range, out: VOOutput) -> None:
-        """Accumulates the memory occupancy (share of hidden states Remembering stored) of evaluation windows."""
-        if out.stored is not None:
-            self._occupancy[0] += float(out.stored.sum())
-            self._occupancy[1] += out.stored.numel()
 
     def _log_metrics(self, split: str) -> None:
         values = self.metrics[split].compute()
-        if self._occupancy[1]:
-            values["memory_occupancy"] = self._occupancy[0] / self._occupancy[1]
-        self._occupancy = [0.0, 0.0]
+        values.update(self._memory_usage.compute())
+        self._memory_usage.reset()
         self.log_dict({f"{split}/{k}": v for k, v in values.items()}, sync_dist=False)
         self._plot_trajectories(split)
         self.metrics[split].reset()

@@ -114,6 +114,8 @@ class AdaptiveMemoryVO(nn.Module):
         beta_norm: "softmax" | "sigmoid" | "cosine", see `dvo.model.refining`.
         first_guidance: "tracking" | "zeros", see `dvo.model.refining`.
         refining_output: "absolute" | "residual", see `RefiningOutput`.
+        attention_temperature: tau of the temporal attention, alpha = softmax(cos / tau); 1 is the paper's.
+        learn_temperature: learn tau (from `attention_temperature`), see `dvo.model.refining.AttentionTemperature`.
         head_norm: "none" | "layer" | "batch", the normalisation of the SE(3) heads' pooled features, see
             `dvo.model.tracking.HeadNorm`.
         encoder_weights: FlowNetS checkpoint loaded into the encoder (`load_flownet_weights`), or None.
@@ -136,6 +138,8 @@ class AdaptiveMemoryVO(nn.Module):
         first_guidance: str = "tracking",
         head_norm: str = "none",
         refining_output: str = "absolute",
+        attention_temperature: float = 1.0,
+        learn_temperature: bool = False,
         encoder_weights: str | None = None,
     ) -> None:
         super().__init__()
@@ -166,6 +170,8 @@ class AdaptiveMemoryVO(nn.Module):
                 first_guidance=choice(FirstGuidance, first_guidance, "first_guidance"),
                 head_norm=head_norm,
                 batch_norm=batch_norm,
+                temperature=attention_temperature,
+                learn_temperature=learn_temperature,
             )
 
     def encode(self, images: torch.Tensor) -> torch.Tensor:

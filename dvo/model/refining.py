@@ -27,12 +27,14 @@ Two choices the paper leaves open (docs/model.md):
 
 from __future__ import annotations
 
+import math
 from enum import Enum
 
 import torch
 import torch.nn.functional as F
 from torch import nn
 
+from dvo.errors import ConfigError
 from dvo.model.convlstm import ConvLSTMCell
 from dvo.model.layers import conv, init_msra
 from dvo.model.memory import Memory
@@ -56,19 +58,34 @@ class FirstGuidance(str, Enum):
     ZEROS = "zeros"
 
 
-def temporal_attention(G: torch.Tensor, slots: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-    """alpha_i = softmax over the filled slots of cos(G, m_i), both flattened over (C, h, w).
+def temporal_attention(G: torch.Tensor, slots: torch.Tensor, valid: torch.Tensor,
+                       temperature: float | torch.Tensor = 1.0) -> torch.Tensor:
+    """alpha_i = softmax over the filled slots of cos(G, m_i) / temperature, both flattened over (C, h, w).
 
     Args:
         G: (B, C, h, w) guidance.
         slots: (B, N, C, h, w).
         valid: (B, N) bool, at least one True per sample.
+        temperature: > 0; 1 is the paper's softmax of the similarities (see `AttentionTemperature`).
 
     Returns:
         (B, N), zero on empty slots.
     """
-    w = F.cosine_similarity(G.flatten(1)[:, None], slots.flatten(2), dim=-1, eps=COSINE_EPS)
+    w = F.cosine_similarity(G.flatten(1)[:, None], slots.flatten(2), dim=-1, eps=COSINE_EPS) / temperature
     return w.masked_fill(~valid, float("-inf")).softmax(-1)
+
+
+def attention_entropy(alpha: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Entropy of the temporal attention and of the uniform one over the same filled slots, nats.
+
+    Args:
+        alpha: (..., N) attention, zero on empty slots.
+
+    Returns:
+        (...) entropy -sum alpha log alpha; (...) log(number of filled slots), its maximum.
+    """
+    entropy = -torch.special.xlogy(alpha, alpha).sum(-1)
+    return entropy, (alpha > 0).sum(-1).clamp_min(1).float().log()
 
 
 def uniform_attention(valid: torch.Tensor) -> torch.Tensor:
@@ -101,6 +118,26 @@ def spatial_attention(G: torch.Tensor, slots: torch.Tensor, norm: BetaNorm) -> t
     return channel_weights(G, slots, norm)
 
 
+class AttentionTemperature(nn.Module):
+    """The temperature tau of the temporal attention, fixed or learned (parameterised as log tau).
+
+    The paper's alpha is a softmax of cosine similarities in [-1, 1]: two slots' weights differ by at most
+    e^2 (about 7.4) and the attention cannot single a slot out. `tau` < 1 sharpens it; tau = 1, not
+    learned, is the paper's form and has no parameter (checkpoints keep their keys).
+    """
+
+    def __init__(self, tau: float = 1.0, learned: bool = False) -> None:
+        super().__init__()
+        if tau <= 0:
+            raise ConfigError(f"attention_temperature must be > 0, got {tau}")
+        self.tau = tau
+        self.log_tau = nn.Parameter(torch.tensor(math.log(tau))) if learned else None
+
+    def forward(self) -> float | torch.Tensor:
+        """tau: the float, or exp(log tau) (a 0-d tensor) when learned."""
+        return self.tau if self.log_tau is None else self.log_tau.exp()
+
+
 class Refining(nn.Module):
     """`O^A_t, H^A_t = U^A(X^A_t, H^A_{t-1})` guided by O^A_{t-1}, and `P_{0,t} = SE3(O^A_t)`.
 
@@ -114,6 +151,7 @@ class Refining(nn.Module):
         first_guidance: see `FirstGuidance`.
         head_norm: see `dvo.model.tracking.HeadNorm`.
         batch_norm: batch normalisation in the two fusion convs (the network's `batch_norm`).
+        temperature: tau of the temporal attention (1 = the paper's); learn_temperature: learn it.
     """
 
     def __init__(
@@ -126,9 +164,12 @@ class Refining(nn.Module):
         first_guidance: FirstGuidance | str = FirstGuidance.TRACKING,
         head_norm: HeadNorm | str = HeadNorm.NONE,
         batch_norm: bool = False,
+        temperature: float = 1.0,
+        learn_temperature: bool = False,
     ) -> None:
         super().__init__()
         self.temporal, self.spatial = temporal, spatial
+        self.temperature = AttentionTemperature(temperature, learn_temperature)
         self.beta_norm, self.first_guidance = BetaNorm(beta_norm), FirstGuidance(first_guidance)
         self.fuse = nn.Sequential(conv(2 * channels, channels, batch_norm=batch_norm),
                                   conv(channels, channels, batch_norm=batch_norm))
@@ -153,7 +194,7 @@ class Refining(nn.Module):
         state, poses, alphas, betas = None, [], [], []
         for X_t in X.unbind(1):
             if self.temporal:
-                alpha = temporal_attention(G, memory.slots, memory.valid)
+                alpha = temporal_attention(G, memory.slots, memory.valid, self.temperature())
             else:
                 alpha = uniform_attention(memory.valid).to(memory.slots.dtype)
             if self.spatial:
