@@ -5,12 +5,15 @@
 
 KITTI: drift `t_rel` (%) and `r_rel` (deg/100 m) as the devkit (no alignment by default), plus ATE and the
 learning diagnostics `speed_corr`, `yaw_corr` (correlation of the per-frame speed and yaw rate with the
-truth's, `dvo.metrics.motion`).
-TUM: ATE after association (SE(3) alignment by default, as `evaluate_ate.py`) and RPE over 1 s.
-With `sim3` or `scale` the estimate's translations are scaled by the fitted scale before drift and
-RPE too (monocular methods). The directory form reports each sequence (files `<seq>.txt` in both
-folders), the plain average of the per-sequence values and the value pooled over all segments
-(KITTI) or pairs (TUM). `evaluate_kitti` / `evaluate_tum` are the same evaluation as a library.
+truth's, `dvo.core.motion`).
+TUM: ATE after association (as `evaluate_ate.py`) and RPE over 1 s (SE(3) alignment by default).
+`ate` is always the RMSE after an SE(3) Umeyama alignment of the evaluated estimate, as training's
+`test/ate`: with `sim3` or `scale` the estimate's translations are first multiplied by the fitted scale
+(for drift and RPE too: monocular methods), so with `sim3` it is the Sim(3)-aligned ATE.
+The directory form reports each sequence (files `<seq>.txt` in both folders), the plain average of the
+per-sequence values and the value pooled over all segments (KITTI) or pairs (TUM).
+`evaluate_kitti` / `evaluate_tum` are the same evaluation as a library. Everything here is numpy
+(`dvo.core`): the command imports neither torch nor, without `--plots`, matplotlib.
 """
 
 from __future__ import annotations
@@ -20,66 +23,131 @@ import json
 import math
 from pathlib import Path
 
-from rich.console import Console
-from rich.markup import escape
-from rich.table import Table
+import numpy as np
 
-from dvo import plots
+from dvo.core.align import MIN_POSITIONS, Alignment, AlignMode, degeneracy, umeyama
+from dvo.core.association import MAX_DT, associate
+from dvo.core.ate import ate_errors, ate_report
+from dvo.core.kitti import LENGTHS, drift_report, segment_errors, short_path_reason
+from dvo.core.motion import CORRELATIONS, frame_motion, motion_report
+from dvo.core.poses import scale_translations
+from dvo.core.trajectory import Trajectory, read_kitti, read_tum
+from dvo.core.tum import RPE_DELTA, rpe_errors, rpe_report
 from dvo.errors import DataError
-from dvo.geometry import AlignMode
 from dvo.jsonfile import without_nan
-from dvo.metrics.ate import AbsoluteTrajectoryError, ate_errors
-from dvo.metrics.kitti import KittiDrift
-from dvo.metrics.motion import MotionCorrelation
-from dvo.metrics.tum import RPE_DELTA, RelativePoseError
-from dvo.trajectory import MAX_DT, Trajectory, associate, read_kitti, read_tum
+from dvo.texttable import render
 
 FORMATS = ("kitti", "tum")
 DEFAULT_ALIGN = {"kitti": AlignMode.NONE, "tum": AlignMode.SE3}  # the devkit aligns nothing, the TUM tool SE(3)
+SCALED = (AlignMode.SIM3, AlignMode.SCALE)  # the alignments that fit a scale
 AVERAGE_LABEL = "Avg (mean of sequences)"
 POOLED_LABEL = {"kitti": "Pooled (all segments)", "tum": "Pooled (all pairs)"}
 SINGLE = "sequence"  # the sequence name of the single-file form
+ALIGNMENT_NOTE = {
+    AlignMode.NONE: "none (drift as the KITTI devkit); ATE after SE(3) alignment (Umeyama)",
+    AlignMode.SE3: "se3 (rigid: drift and RPE unchanged); ATE after SE(3) alignment (Umeyama)",
+    AlignMode.SIM3: "sim3 (Umeyama's scale multiplies the estimate's translations); ATE after Sim(3) alignment",
+    AlignMode.SCALE: "scale (least squares about the origin, multiplies the estimate's translations); "
+    "ATE after SE(3) alignment of the scaled estimate",
+}
 
-Pairs = dict[str, tuple[Trajectory, Trajectory]]  # sequence -> (ground truth, estimate)
+Pairs = dict[str, tuple[Trajectory, Trajectory]]  # sequence -> (ground truth, estimate), numpy or torch (CPU)
 
 
-def _scales(ate: dict) -> dict[str, float]:
-    """Fitted scale per sequence (1 without a scale-fitting alignment)."""
-    return {name: values.get("scale", 1.0) for name, values in ate["per_sequence"].items()}
+class SequenceError(DataError):
+    """A sequence that cannot be evaluated; `main` names its estimate file in place of the sequence."""
+
+    def __init__(self, sequence: str, reason: str) -> None:
+        self.sequence, self.reason = sequence, reason
+        super().__init__(f"sequence {sequence}: {reason}")
+
+
+def ate_alignment(align: AlignMode) -> AlignMode:
+    """The alignment behind `ate`: Sim(3) with `sim3`, else SE(3) (of the scaled estimate with `scale`)."""
+    return AlignMode.SIM3 if align is AlignMode.SIM3 else AlignMode.SE3
+
+
+def fit_estimate(
+    sequence: str, est: np.ndarray, gt: np.ndarray, align: AlignMode
+) -> tuple[float, np.ndarray, Alignment]:
+    """The estimate's scale under `align` and its ATE position errors.
+
+    The errors follow the SE(3) alignment of the scaled estimate onto the ground truth; for `sim3` that is
+    the Sim(3) alignment itself (the rotation does not depend on the scale).
+
+    Args:
+        sequence: named in the error.
+        est: (N, 3) estimated positions, associated with
+        gt: (N, 3) ground-truth positions.
+        align: the alignment option.
+
+    Returns:
+        The scale (1 without a fitted one), (N,) errors in metres, and the SE(3) alignment of `scale * est`.
+
+    Raises:
+        SequenceError: the alignment is undefined (`dvo.core.align.degeneracy`).
+    """
+    for mode in dict.fromkeys((align, AlignMode.SE3)):
+        if (reason := degeneracy(est, gt, mode)) is not None:
+            raise SequenceError(sequence, f"cannot align the estimate ({mode.value}): {reason}")
+    scale = umeyama(est, gt, align).s
+    return scale, *ate_errors(scale * est, gt, AlignMode.SE3)
+
+
+def _with_drift_reasons(result: dict, gt_positions: dict[str, np.ndarray]) -> dict:
+    """`drift_reason` beside every null t_rel of `result` (the reply of `evaluate_kitti_sequences`)."""
+    undefined = []
+    for name, values in result["sequences"].items():
+        if values["n_segments"] == 0:
+            values["drift_reason"] = short_path_reason(gt_positions[name])
+            undefined.append(name)
+    if undefined:
+        result["average"]["drift_reason"] = f"t_rel/r_rel are undefined for {', '.join(undefined)}"
+    if len(undefined) == len(result["sequences"]):
+        result["pooled"]["drift_reason"] = f"no sequence has a ground-truth path longer than {LENGTHS[0]:g} m"
+    return result
 
 
 def evaluate_kitti_sequences(sequences: Pairs, align: AlignMode | str = AlignMode.NONE) -> dict:
-    """KITTI drift and ATE of several sequences.
+    """KITTI drift, ATE and motion correlations of several sequences.
 
     Args:
         sequences: name -> (ground truth, estimate), with the same number of poses.
-        align: alignment of each estimate (positions) before ATE; its scale also applies to drift.
+        align: alignment of each estimate (positions); its scale also applies to drift. `ate` follows an
+            SE(3) alignment whatever `align` (see `fit_estimate`).
 
     Returns:
-        `{"sequences": {name: {t_rel, r_rel, n_segments, ate, speed_corr, yaw_corr, per_length, per_speed
-        [, scale]}}, "average": {t_rel, r_rel, ate, speed_corr, yaw_corr}, "pooled": {t_rel, r_rel,
-        n_segments, ate, per_length, per_speed}}`.
+        `{"sequences": {name: {t_rel, r_rel, n_segments, ate, n_positions, speed_corr, yaw_corr, per_length,
+        per_speed[, scale][, drift_reason]}}, "average": {t_rel, r_rel, ate, speed_corr, yaw_corr
+        [, drift_reason]}, "pooled": {t_rel, r_rel, n_segments, ate, per_length, per_speed[, drift_reason]}}`;
+        `drift_reason` says why t_rel and r_rel are nan.
     """
-    for name, (gt, est) in sequences.items():
+    align = AlignMode(align)
+    segments, errors, scales, motion, gt_positions = {}, {}, {}, {}, {}
+    for name, pair in sequences.items():
+        gt, est = (t.as_numpy() for t in pair)
         if len(gt) != len(est):
-            raise DataError(f"sequence {name}: ground truth has {len(gt)} poses, the estimate {len(est)}")
-    ate_metric, drift_metric, motion_metric = AbsoluteTrajectoryError(align), KittiDrift(), MotionCorrelation()
-    for name, (gt, est) in sequences.items():
-        ate_metric.update(est.positions, gt.positions, name)
-        motion_metric.update(est.poses, gt.poses, name)
-    ate, motion = ate_metric.compute(), motion_metric.compute()
-    for name, (gt, est) in sequences.items():
-        drift_metric.update(est.poses, gt.poses, name, scale=_scales(ate)[name])
-    drift = drift_metric.compute()
-    correlations = ("speed_corr", "yaw_corr")
-    per_sequence = {name: {**drift["per_sequence"][name], **ate["per_sequence"][name],
-                           **{k: motion["per_sequence"][name][k] for k in correlations}} for name in sequences}
+            raise SequenceError(name, f"ground truth has {len(gt)} poses, the estimate {len(est)}")
+        scale, errors[name], _ = fit_estimate(name, est.positions, gt.positions, align)
+        scales[name] = np.array([scale])
+        segments[name] = segment_errors(scale_translations(est.poses, scale), gt.poses)
+        (speed_est, yaw_est), (speed_gt, yaw_gt) = frame_motion(est.poses), frame_motion(gt.poses)
+        motion[name] = (speed_est, speed_gt, yaw_est, yaw_gt)
+        gt_positions[name] = gt.positions
+    drift, correlations = drift_report(segments), motion_report(motion)
+    ate = ate_report(errors, scales if align in SCALED else None)
+    per_sequence = {
+        name: {**drift["per_sequence"][name], **ate["per_sequence"][name],
+               **{k: correlations["per_sequence"][name][k] for k in CORRELATIONS}}
+        for name in sequences
+    }
     pooled = {k: drift[k] for k in ("t_rel", "r_rel", "n_segments", "per_length", "per_speed")}
-    return {
+    result = {
         "sequences": per_sequence,
-        "average": {**drift["average"], **ate["average"], **{k: motion[k] for k in correlations}},
+        "average": {**drift["average"], **ate["average"], **{k: correlations[k] for k in CORRELATIONS}},
         "pooled": {**pooled, "ate": ate["ate"]},
     }
+    return _with_drift_reasons(result, gt_positions)
 
 
 def evaluate_kitti(gt: Trajectory, est: Trajectory, align: AlignMode | str = AlignMode.NONE) -> dict:
@@ -103,21 +171,23 @@ def evaluate_tum_sequences(
         `{"sequences": {name: {ate, n_positions, rpe_trans, rpe_rot, n_pairs[, scale]}},
         "average": {ate, rpe_trans, rpe_rot}, "pooled": {ate, n_positions, rpe_trans, rpe_rot, n_pairs}}`.
     """
-    ate_metric, rpe_metric = AbsoluteTrajectoryError(align), RelativePoseError(delta)
-    for name, (gt, est) in sequences.items():
+    align = AlignMode(align)
+    errors, scales, rpe_rows = {}, {}, {}
+    for name, pair in sequences.items():
+        gt, est = (t.as_numpy() for t in pair)
         if gt.timestamps is None or est.timestamps is None:
-            raise DataError(f"sequence {name}: TUM evaluation needs timestamps on both trajectories")
+            raise SequenceError(name, "TUM evaluation needs timestamps on both trajectories")
         index_gt, index_est = associate(gt.timestamps, est.timestamps, max_dt)
-        if len(index_gt) < 3:
-            raise DataError(
-                f"sequence {name}: only {len(index_gt)} of {len(est)} estimate stamps lie within {max_dt} s "
-                "of a ground-truth stamp (at least 3 are needed)"
+        if len(index_gt) < MIN_POSITIONS:
+            raise SequenceError(
+                name, f"only {len(index_gt)} of {len(est)} estimate stamps lie within {max_dt} s of a ground-truth "
+                f"stamp (at least {MIN_POSITIONS} are needed)"
             )
-        ate_metric.update(est.positions[index_est], gt.positions[index_gt], name)
-    ate = ate_metric.compute()
-    for name, (gt, est) in sequences.items():
-        rpe_metric.update(est.timestamps, est.poses, gt.timestamps, gt.poses, name, scale=_scales(ate)[name])
-    rpe = rpe_metric.compute()
+        scale, errors[name], _ = fit_estimate(name, est.positions[index_est], gt.positions[index_gt], align)
+        scales[name] = np.array([scale])
+        rpe = rpe_errors(est.timestamps, est.poses, gt.timestamps, gt.poses, delta, scale)
+        rpe_rows[name] = (rpe.trans, rpe.rot)
+    ate, rpe = ate_report(errors, scales if align in SCALED else None), rpe_report(rpe_rows)
     per_sequence = {name: {**ate["per_sequence"][name], **rpe["per_sequence"][name]} for name in sequences}
     pooled = {k: ate[k] for k in ("ate", "n_positions")} | {k: rpe[k] for k in ("rpe_trans", "rpe_rot", "n_pairs")}
     return {"sequences": per_sequence, "average": {**ate["average"], **rpe["average"]}, "pooled": pooled}
@@ -166,72 +236,65 @@ def _number(value: float | None, digits: int) -> str:
     return "-" if value is None or math.isnan(value) else f"{value:.{digits}f}"
 
 
-def _results_table(result: dict, fmt: str, directory: bool, delta: float) -> Table:
+def _results_table(result: dict, fmt: str, directory: bool, delta: float) -> str:
     if fmt == "kitti":
-        columns = [
-            ("t_rel\n[%]", "t_rel"),
-            ("r_rel\n[deg/100 m]", "r_rel"),
-            ("segments", "n_segments"),
-            ("ATE\n[m]", "ate"),
-        ]
+        columns = [("t_rel [%]", "t_rel"), ("r_rel [deg/100 m]", "r_rel"), ("segments", "n_segments"),
+                   ("ATE [m]", "ate")]
     else:
-        columns = [
-            ("ATE\n[m]", "ate"),
-            (f"RPE trans\n[m per {delta:g} s]", "rpe_trans"),
-            ("RPE rot\n[deg]", "rpe_rot"),
-            ("pairs", "n_pairs"),
-        ]
-    has_scale = any("scale" in v for v in result["sequences"].values())
-    if has_scale:
+        columns = [("ATE [m]", "ate"), (f"RPE trans [m per {delta:g} s]", "rpe_trans"), ("RPE rot [deg]", "rpe_rot"),
+                   ("pairs", "n_pairs")]
+    if any("scale" in v for v in result["sequences"].values()):
         columns.append(("scale", "scale"))
-    table = Table(title=f"{fmt.upper()} evaluation")
-    table.add_column("Sequence")
-    for header, _ in columns:
-        table.add_column(escape(header), justify="right")
 
-    def row(label: str, values: dict) -> None:
-        cells = [_number(values.get(k), 0 if k.startswith("n_") else 4) for _, k in columns]
-        table.add_row(label, *cells)
+    def row(label: str, values: dict) -> list[str]:
+        return [label, *(_number(values.get(k), 0 if k.startswith("n_") else 4) for _, k in columns)]
 
-    for name, values in result["sequences"].items():
-        row(name if directory else "", values)
+    rows = [row(name if directory else "", values) for name, values in result["sequences"].items()]
     if directory:
-        row(AVERAGE_LABEL, result["average"])
-        row(POOLED_LABEL[fmt], result["pooled"])
-    return table
+        rows += [row(AVERAGE_LABEL, result["average"]), row(POOLED_LABEL[fmt], result["pooled"])]
+    return render(f"{fmt.upper()} evaluation", ["Sequence", *(header for header, _ in columns)], rows)
 
 
-def _motion_table(result: dict) -> Table:
+def _motion_table(result: dict) -> str:
     """The learning diagnostics of each KITTI sequence and their mean."""
-    table = Table(title="Per-frame motion: correlation with the truth (- : not measurable)")
-    for title in ("Sequence", "speed", "yaw rate"):
-        table.add_column(title, justify="right")
     rows = [*result["sequences"].items(), (AVERAGE_LABEL, result["average"])]
-    for name, values in rows:
-        table.add_row(name, _number(values["speed_corr"], 3), _number(values["yaw_corr"], 3))
-    return table
+    return render(
+        "Per-frame motion: correlation with the truth (- : not measurable)",
+        ["Sequence", "speed", "yaw rate"],
+        [[name, _number(values["speed_corr"], 3), _number(values["yaw_corr"], 3)] for name, values in rows],
+    )
 
 
-def _drift_table(rows: list[dict], key: str, header: str) -> Table:
-    table = Table(title=f"Drift per {key} (pooled, bins with >= 3 segments)")
-    for title in (header, "t_rel [%]", "r_rel [deg/100 m]", "segments"):
-        table.add_column(escape(title), justify="right")
-    for r in rows:
-        table.add_row(f"{r[key]:g}", _number(r["t_rel"], 4), _number(r["r_rel"], 4), str(r["n_segments"]))
-    return table
+def _drift_table(rows: list[dict], key: str, header: str) -> str:
+    return render(
+        f"Drift per {key} (pooled, bins with >= 3 segments)",
+        [header, "t_rel [%]", "r_rel [deg/100 m]", "segments"],
+        [[f"{r[key]:g}", _number(r["t_rel"], 4), _number(r["r_rel"], 4), str(r["n_segments"])] for r in rows],
+    )
 
 
-def _write_plots(folder: Path, pairs: Pairs, result: dict, fmt: str, align: AlignMode, directory: bool) -> None:
+def _drift_notes(result: dict, directory: bool) -> list[str]:
+    """One `note:` line per sequence (and, in the directory form, average or pooled) without drift."""
+    labelled = [(name if directory else "", v) for name, v in result["sequences"].items()]
+    if directory:
+        labelled += [(AVERAGE_LABEL, result["average"]), (POOLED_LABEL["kitti"], result["pooled"])]
+    return [f"note: {label + ': ' if label else ''}{v['drift_reason']}" for label, v in labelled if "drift_reason" in v]
+
+
+def _write_plots(
+    folder: Path, pairs: Pairs, result: dict, fmt: str, align: AlignMode, directory: bool, max_dt: float
+) -> None:
+    from dvo import plots  # matplotlib: only with --plots
+
     plane = "xz" if fmt == "kitti" else "xy"
     for name, (gt, est) in pairs.items():
         prefix = f"{name}_" if directory else ""
         if fmt == "kitti":
-            ref, moving = gt.positions, est.positions
+            index_gt = index_est = np.arange(len(gt))
         else:
-            index_gt, index_est = associate(gt.timestamps, est.timestamps)
-            ref, moving = gt.positions[index_gt], est.positions[index_est]
-        alignment = ate_errors(moving, ref, align)[1]
-        aligned = alignment.apply_points(est.positions.double())
+            index_gt, index_est = associate(gt.timestamps, est.timestamps, max_dt)
+        scale, _, alignment = fit_estimate(name, est.positions[index_est], gt.positions[index_gt], align)
+        aligned = alignment.apply_points(scale * est.positions)
         plots.save(plots.top_view(gt.positions, aligned, plane, title=name), folder / f"{prefix}trajectory.png")
         if fmt == "kitti":
             values = result["sequences"][name]
@@ -254,7 +317,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--align",
         choices=[m.value for m in AlignMode],
-        help="alignment of the estimate (default: none for kitti, se3 for tum)",
+        help="alignment of the estimate (default: none for kitti, se3 for tum); ATE is always at least SE(3)-aligned",
     )
     parser.add_argument("--max-dt", type=_non_negative, default=MAX_DT, help="TUM association tolerance, s")
     parser.add_argument("--delta", type=_positive_float, default=RPE_DELTA, help="TUM RPE time delta, s")
@@ -304,24 +367,28 @@ def main(argv: list[str]) -> int:
     files = _sequence_files(args) if directory else {SINGLE: (args.gt, args.est)}
     _check_outputs(args, [path for pair in files.values() for path in pair])
     pairs = {name: _read_pair(gt, est, args.format) for name, (gt, est) in files.items()}
-    if args.format == "kitti":
-        result = evaluate_kitti_sequences(pairs, align)
-    else:
-        result = evaluate_tum_sequences(pairs, align, args.max_dt, args.delta)
+    try:
+        if args.format == "kitti":
+            result = evaluate_kitti_sequences(pairs, align)
+        else:
+            result = evaluate_tum_sequences(pairs, align, args.max_dt, args.delta)
+    except SequenceError as err:
+        raise DataError(f"{files[err.sequence][1]}: {err.reason}") from None
 
-    console = Console()
-    console.print(f"alignment: {align.value}")
-    console.print(_results_table(result, args.format, directory, args.delta))
+    print(f"alignment: {ALIGNMENT_NOTE[align]}\n")
+    print(_results_table(result, args.format, directory, args.delta))
     if args.format == "kitti":
+        for note in _drift_notes(result, directory):
+            print(note)
         pooled = result["pooled"]
-        console.print(_motion_table(result))
-        console.print(_drift_table(pooled["per_length"], "length", "length [m]"))
-        console.print(_drift_table(pooled["per_speed"], "speed", "speed [m/s]"))
+        for table in (_motion_table(result), _drift_table(pooled["per_length"], "length", "length [m]"),
+                      _drift_table(pooled["per_speed"], "speed", "speed [m/s]")):
+            print(f"\n{table}")
     if args.json:
-        out = {"format": args.format, "align": align.value}
+        out = {"format": args.format, "align": align.value, "ate_alignment": ate_alignment(align).value}
         out |= result if directory else result["sequences"][SINGLE]
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(without_nan(out), indent=2) + "\n")
     if args.plots:
-        _write_plots(args.plots, pairs, result, args.format, align, directory)
+        _write_plots(args.plots, pairs, result, args.format, align, directory, args.max_dt)
     return 0

@@ -23,11 +23,11 @@ the quaternion conversions, where its implementation (Shepperd's method) is corr
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from enum import Enum
 
 import torch
 from kornia.geometry import conversions as kconv
+
+from dvo.core.align import AlignMode as AlignMode  # re-exported for callers that import it from here
 
 _SMALL_ANGLE = 1e-3  # below this angle (rad) Rodrigues' coefficients use their Taylor series
 _NEAR_PI = 1e-3  # within this of pi, so3_log reads the axis from R + R^T (sin(theta) is ~0)
@@ -294,38 +294,6 @@ def rotation_angle(R: torch.Tensor) -> torch.Tensor:
     return torch.acos(((R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2] - 1) / 2).clamp(-1.0, 1.0))
 
 
-def orthonormality_error(R: torch.Tensor) -> torch.Tensor:
-    """Largest entry of `|R^T R - I|` and of `|det R - 1|`: 0 for a proper rotation.
-
-    Args:
-        R: (..., 3, 3).
-
-    Returns:
-        (...).
-    """
-    _check_last(R, (3, 3), "R")
-    eye = torch.eye(3, dtype=R.dtype, device=R.device)
-    gram = (R.transpose(-1, -2) @ R - eye).abs().flatten(-2).amax(-1)
-    return torch.maximum(gram, (torch.linalg.det(R) - 1).abs())
-
-
-def quat_to_rotmat(q: torch.Tensor, order: str = "xyzw") -> torch.Tensor:
-    """Rotation matrix of a (not necessarily unit) quaternion.
-
-    Args:
-        q: (..., 4) quaternion, components in `order` ("xyzw" as TUM files, "wxyz" as kornia).
-        order: "xyzw" or "wxyz".
-
-    Returns:
-        (..., 3, 3).
-    """
-    _check_last(q, (4,), "q")
-    q_wxyz = _to_wxyz(q, order)
-    q_wxyz = q_wxyz / q_wxyz.norm(dim=-1, keepdim=True)
-    flat = q_wxyz.reshape(-1, 4)
-    return kconv.quaternion_to_rotation_matrix(flat).reshape(*q.shape[:-1], 3, 3)
-
-
 def rotmat_to_quat(R: torch.Tensor, order: str = "xyzw") -> torch.Tensor:
     """Unit quaternion of a rotation matrix, with non-negative scalar part.
 
@@ -413,78 +381,3 @@ def rotmat_to_euler(R: torch.Tensor, axes: str = "xyz") -> torch.Tensor:
     first = torch.where(locked, torch.zeros_like(first), first)
     last = torch.where(locked, last_locked, last)
     return torch.stack([first, mid, last], dim=-1)
-
-
-class AlignMode(str, Enum):
-    """How an estimated trajectory is aligned to the ground truth before ATE (METRICS.md)."""
-
-    NONE = "none"
-    SE3 = "se3"  # rotation and translation (Umeyama without scale)
-    SIM3 = "sim3"  # rotation, translation and scale (7-DoF Umeyama)
-    SCALE = "scale"  # scale only, about the origin (least squares)
-
-
-@dataclass
-class Alignment:
-    """A similarity `x -> s R x + t` mapping estimate positions onto ground-truth positions.
-
-    Attributes:
-        R: (..., 3, 3).
-        t: (..., 3).
-        s: (...) scale (1 unless the mode estimates it).
-    """
-
-    R: torch.Tensor
-    t: torch.Tensor
-    s: torch.Tensor
-
-    def apply_points(self, x: torch.Tensor) -> torch.Tensor:
-        """Map points (..., N, 3) -> (..., N, 3)."""
-        return self.s[..., None, None] * (x @ self.R.transpose(-1, -2)) + self.t[..., None, :]
-
-    def apply_poses(self, T: torch.Tensor) -> torch.Tensor:
-        """Map poses (..., N, 4, 4): rotations are rotated, positions similarity-transformed."""
-        R = self.R[..., None, :, :] @ T[..., :3, :3]
-        return make_pose(R, self.apply_points(T[..., :3, 3]))
-
-
-def umeyama(src: torch.Tensor, dst: torch.Tensor, mode: AlignMode | str = AlignMode.SE3) -> Alignment:
-    """Least-squares alignment `dst ~ s R src + t` (Umeyama 1991, eqs. 34-42).
-
-    Args:
-        src: (..., N, 3) estimated positions.
-        dst: (..., N, 3) ground-truth positions.
-        mode: `none` (identity), `se3`, `sim3`, or `scale` (s only: `s = <src, dst> / <src, src>`).
-
-    Returns:
-        The `Alignment`.
-    """
-    _check_last(src, (3,), "src")
-    if src.shape != dst.shape:
-        raise ValueError(f"src and dst must have the same shape, got {tuple(src.shape)} and {tuple(dst.shape)}")
-    mode = AlignMode(mode)
-    batch = src.shape[:-2]
-    eye = torch.eye(3, dtype=src.dtype, device=src.device).expand(*batch, 3, 3)
-    zero = torch.zeros(*batch, 3, dtype=src.dtype, device=src.device)
-    one = torch.ones(batch, dtype=src.dtype, device=src.device)
-    if mode is AlignMode.NONE:
-        return Alignment(eye, zero, one)
-    if mode is AlignMode.SCALE:
-        s = (src * dst).sum((-1, -2)) / (src * src).sum((-1, -2)).clamp_min(1e-30)
-        return Alignment(eye, zero, s)
-    if src.shape[-2] < 3:
-        raise ValueError(f"{mode.value} alignment needs at least 3 positions, got {src.shape[-2]}")
-    mu_src, mu_dst = src.mean(-2), dst.mean(-2)
-    x, y = src - mu_src[..., None, :], dst - mu_dst[..., None, :]
-    sigma = y.transpose(-1, -2) @ x / src.shape[-2]  # (..., 3, 3), eq. 38
-    U, D, Vh = torch.linalg.svd(sigma)
-    S = torch.ones(*batch, 3, dtype=src.dtype, device=src.device)
-    S[..., 2] = torch.where(torch.linalg.det(U) * torch.linalg.det(Vh) < 0, -1.0, 1.0).to(src.dtype)
-    R = U @ torch.diag_embed(S) @ Vh  # eq. 40
-    if mode is AlignMode.SIM3:
-        var_src = (x * x).sum((-1, -2)) / src.shape[-2]  # eq. 36
-        s = (D * S).sum(-1) / var_src  # eq. 42
-    else:
-        s = one
-    t = mu_dst - s[..., None] * (mu_src[..., None, :] @ R.transpose(-1, -2))[..., 0, :]  # eq. 41
-    return Alignment(R, t, s)

@@ -12,17 +12,17 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
-import torch
+import numpy as np
 from matplotlib.figure import Figure
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 
-def top_view(gt_positions: torch.Tensor, est_positions: torch.Tensor, plane: str = "xz", title: str = "") -> Figure:
+def top_view(gt_positions: np.ndarray, est_positions: np.ndarray, plane: str = "xz", title: str = "") -> Figure:
     """Both trajectories projected on a plane (`xz` for KITTI's camera frame, `xy` for TUM).
 
     Args:
-        gt_positions: (N, 3) ground truth.
+        gt_positions: (N, 3) ground truth (numpy, or a CPU tensor).
         est_positions: (M, 3) estimate.
         plane: two of "xyz", horizontal axis first.
         title: figure title.
@@ -30,10 +30,10 @@ def top_view(gt_positions: torch.Tensor, est_positions: torch.Tensor, plane: str
     h, v = (_AXES[c] for c in plane)
     fig, ax = plt.subplots(figsize=(6, 6))
     for positions, label, style in ((gt_positions, "Ground Truth", "k-"), (est_positions, "Estimate", "b-")):
-        p = positions.detach().cpu().double()
-        ax.plot(p[:, h].numpy(), p[:, v].numpy(), style, label=label, linewidth=1)
-    gt = gt_positions.detach().cpu().double()
-    ax.plot([gt[0, h].item()], [gt[0, v].item()], "ks", label="Sequence Start")
+        p = np.asarray(positions, dtype=np.float64)
+        ax.plot(p[:, h], p[:, v], style, label=label, linewidth=1)
+    start = np.asarray(gt_positions[0], dtype=np.float64)
+    ax.plot([start[h]], [start[v]], "ks", label="Sequence Start")
     ax.set_xlabel(f"{plane[0]} [m]")
     ax.set_ylabel(f"{plane[1]} [m]")
     ax.set_aspect("equal", adjustable="datalim")
@@ -60,7 +60,7 @@ def _drift_vs(table: list[dict], key: str, xlabel: str, title: str) -> Figure:
 
 
 def drift_vs_length(per_length: list[dict], title: str = "") -> Figure:
-    """The devkit's `tl` / `rl` plots from a `per_length` table (`dvo.metrics.kitti.drift_tables`)."""
+    """The devkit's `tl` / `rl` plots from a `per_length` table (`dvo.core.kitti.drift_tables`)."""
     return _drift_vs(per_length, "length", "Path Length [m]", title)
 
 

@@ -1,4 +1,5 @@
-"""SE(3)/SO(3): round trips, references from scipy, gradients at and near zero rotation."""
+"""SE(3)/SO(3): round trips, references from scipy, gradients at and near zero rotation; the numpy
+operations of the evaluation (`dvo.core.poses`) against scipy and the torch ones."""
 
 import math
 
@@ -8,6 +9,7 @@ import torch
 from scipy.spatial.transform import Rotation
 
 from dvo import geometry as G
+from dvo.core import poses as P
 
 torch.manual_seed(0)
 
@@ -117,9 +119,14 @@ def test_quaternions_match_scipy(order):
     if order == "wxyz":
         q_ref = q_ref[:, [3, 0, 1, 2]]
     torch.testing.assert_close(G.rotmat_to_quat(R, order), q_ref, atol=1e-10, rtol=0)
-    torch.testing.assert_close(G.quat_to_rotmat(q_ref * 3.0, order), R, atol=1e-10, rtol=0)
     with pytest.raises(ValueError, match="order"):
-        G.quat_to_rotmat(q_ref, "zyxw")
+        G.rotmat_to_quat(R, "zyxw")
+
+
+def test_numpy_quaternion_to_matrix_matches_scipy():
+    R = G.so3_exp(random_phi(50)).numpy()
+    q = Rotation.from_matrix(R).as_quat()  # x y z w, as TUM files
+    np.testing.assert_allclose(P.quat_to_rotmat(q * 3.0), R, atol=1e-12, rtol=0)
 
 
 @pytest.mark.parametrize("axes", ["xyz", "zyx", "yxz", "zxy"])
@@ -132,28 +139,17 @@ def test_euler_matches_scipy_intrinsic(axes):
 
 def test_rotation_angle_and_orthonormality():
     phi = random_phi(10)
-    torch.testing.assert_close(G.rotation_angle(G.so3_exp(phi)), phi.norm(dim=-1), atol=1e-7, rtol=0)
     R = G.so3_exp(phi)
-    assert G.orthonormality_error(R).max() < 1e-12
-    assert G.orthonormality_error(R * 1.1).min() > 0.1
+    torch.testing.assert_close(G.rotation_angle(R), phi.norm(dim=-1), atol=1e-7, rtol=0)
+    np.testing.assert_allclose(P.rotation_angle(R.numpy()), phi.norm(dim=-1).numpy(), atol=1e-7, rtol=0)
+    assert P.orthonormality_error(R.numpy()).max() < 1e-12
+    assert P.orthonormality_error(R.numpy() * 1.1).min() > 0.1
 
 
-@pytest.mark.parametrize("mode", ["se3", "sim3", "scale", "none"])
-def test_umeyama_recovers_known_transform(mode):
-    src = torch.randn(2, 100, 3, dtype=torch.float64)
-    R = G.so3_exp(random_phi(2)) if mode in ("se3", "sim3") else torch.eye(3, dtype=torch.float64).expand(2, 3, 3)
-    s = torch.tensor([2.5, 0.3], dtype=torch.float64) if mode in ("sim3", "scale") else torch.ones(2).double()
-    t = torch.randn(2, 3, dtype=torch.float64) if mode in ("se3", "sim3") else torch.zeros(2, 3).double()
-    dst = s[:, None, None] * src @ R.transpose(-1, -2) + t[:, None]
-    if mode == "none":
-        dst = src
-    fit = G.umeyama(src, dst, mode)
-    torch.testing.assert_close(fit.apply_points(src), dst, atol=1e-10, rtol=0)
-    torch.testing.assert_close(fit.s, s, atol=1e-10, rtol=0)
-
-
-def test_umeyama_reflection_case_gives_rotation():
-    src = torch.randn(50, 3, dtype=torch.float64)
-    dst = src * torch.tensor([1.0, 1.0, -1.0], dtype=torch.float64)  # a mirror: best proper rotation
-    fit = G.umeyama(src, dst, "se3")
-    assert torch.linalg.det(fit.R) > 0
+@pytest.mark.parametrize("max_angle", [math.pi - 0.01, 1e-4, 1e-9])
+def test_numpy_rotation_vector_equals_so3_log(max_angle):
+    """The evaluation's numpy logarithm (yaw rates) and the network's differentiable one agree."""
+    axes = torch.nn.functional.normalize(torch.randn(20, 3, dtype=torch.float64), dim=-1)
+    for rotations in (G.so3_exp(random_phi(200, max_angle)), G.so3_exp(axes * (math.pi - 1e-4))):
+        np.testing.assert_allclose(P.rotation_vector(rotations.numpy()), G.so3_log(rotations).numpy(),
+                                   atol=1e-9, rtol=0)

@@ -28,6 +28,12 @@ def _trajectory(speeds: torch.Tensor, yaws: torch.Tensor) -> torch.Tensor:
     return integrate(make_pose(so3_exp(axis), t)[None])[0]
 
 
+def _motion(T_w_c: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """`frame_motion` (numpy) of a pose tensor, as tensors."""
+    speed, yaw = frame_motion(T_w_c)
+    return torch.from_numpy(speed), torch.from_numpy(yaw)
+
+
 def _drive(n: int = 120, seed: int = 0) -> torch.Tensor:
     g = torch.Generator().manual_seed(seed)
     speeds = 1.0 + 0.5 * torch.sin(torch.arange(n) / 7.0) + 0.05 * torch.rand(n, generator=g)
@@ -38,20 +44,20 @@ def _drive(n: int = 120, seed: int = 0) -> torch.Tensor:
 # ------------------------------------------------------------------------------------------ diagnostics
 def test_frame_motion_reads_speed_and_yaw_of_a_known_trajectory() -> None:
     speeds, yaws = torch.tensor([1.0, 2.0, 0.5]).double(), torch.tensor([0.0, 0.1, -0.2]).double()
-    speed, yaw = frame_motion(_trajectory(speeds, yaws))
+    speed, yaw = _motion(_trajectory(speeds, yaws))
     torch.testing.assert_close(speed, speeds)
     torch.testing.assert_close(yaw, yaws)
 
 
 def test_diagnostics_tell_a_network_that_follows_the_motion_from_a_constant_one() -> None:
     gt = _drive()
-    follows = motion_diagnostics(_trajectory(*(2 * m for m in frame_motion(gt))), gt)  # twice too fast: r = 1
+    follows = motion_diagnostics(_trajectory(*(2 * m for m in _motion(gt))), gt)  # twice too fast: r = 1
     assert follows["speed_corr"] == pytest.approx(1.0) and follows["yaw_corr"] == pytest.approx(1.0)
     assert not is_constant(follows)
     n = len(gt) - 1
     constant = motion_diagnostics(_trajectory(torch.full((n,), 1.2).double(), torch.zeros(n).double()), gt)
     assert math.isnan(constant["speed_corr"]) and math.isnan(constant["yaw_corr"]) and is_constant(constant)
-    shuffled = motion_diagnostics(_trajectory(*(m[torch.randperm(n)] for m in frame_motion(gt))), gt)
+    shuffled = motion_diagnostics(_trajectory(*(m[torch.randperm(n)] for m in _motion(gt))), gt)
     assert abs(shuffled["speed_corr"]) < 0.5
 
 

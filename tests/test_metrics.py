@@ -268,18 +268,18 @@ def test_tum_ate_and_rpe_equal_the_tum_tools(desk, name, align):
 
 
 def test_rpe_pairs_skip_the_last_pose_and_ground_truth_gaps():
-    stamps = torch.arange(0.0, 10.0, 0.5, dtype=torch.float64)
-    poses = geometry.pose_from_vec(torch.zeros(len(stamps), 6, dtype=torch.float64))
+    stamps = np.arange(0.0, 10.0, 0.5)
+    poses = np.tile(np.eye(4), (len(stamps), 1, 1))
     poses[:, 0, 3] = stamps  # 1 m/s along x
-    slow = poses.clone()
+    slow = poses.copy()
     slow[:, 0, 3] *= 0.5
     e = rpe_errors(stamps, slow, stamps, poses)
-    i, j = e.pairs.unbind(-1)
-    assert bool((j == i + 2).all()) and i.tolist() == list(range(len(stamps) - 3))  # j = last pose: dropped
-    torch.testing.assert_close(e.trans, torch.full_like(e.trans, 0.5))
-    assert rpe_errors(stamps, slow, stamps, poses, scale=2.0).trans.abs().max() < 1e-12
+    i, j = e.pairs.T
+    assert (j == i + 2).all() and i.tolist() == list(range(len(stamps) - 3))  # j = last pose: dropped
+    np.testing.assert_allclose(e.trans, 0.5, rtol=0, atol=1e-12)
+    assert np.abs(rpe_errors(stamps, slow, stamps, poses, scale=2.0).trans).max() < 1e-12
     # Ground truth missing 3.0 .. 7.0 s: estimate stamps 4.0 .. 6.0 s lie more than 2 x 0.5 s from it.
-    kept = torch.cat([torch.arange(6), torch.arange(15, 20)])
+    kept = np.r_[0:6, 15:20]
     gapped = rpe_errors(stamps, slow, stamps[kept], poses[kept])
     assert gapped.pairs[:, 0].tolist() == [0, 1, 2, 3, 4, 5, 13, 14, 15, 16]
 

@@ -5,10 +5,13 @@ from __future__ import annotations
 import math
 import random
 
+import numpy as np
 import pytest
 import torch
 
 from dvo import geometry
+from dvo.core import trajectory as numpy_reader
+from dvo.core.poses import orthonormality_error, rotation_angle
 from dvo.errors import FormatError
 from dvo.trajectory import Trajectory, associate, read_kitti, read_tum, write_kitti, write_tum
 from tests.reference import take_greedily
@@ -51,8 +54,8 @@ def test_tum_reads_commas_and_normalises_quaternions(tmp_path):
     path.write_text(f"{TUM_HEADER}\n1.0,1,2,3,0,0,0,1.001\n2.0 1 2 3 0 0 0.7071 0.7071\n")
     trajectory = read_tum(path)
     assert trajectory.positions.tolist() == [[1, 2, 3], [1, 2, 3]]
-    assert float(geometry.orthonormality_error(trajectory.poses[:, :3, :3]).max()) < 1e-12
-    assert math.isclose(float(geometry.rotation_angle(trajectory.poses[1])), math.pi / 2, rel_tol=1e-9)
+    assert float(orthonormality_error(trajectory.poses[:, :3, :3]).max()) < 1e-12
+    assert math.isclose(float(rotation_angle(trajectory.poses[1])), math.pi / 2, rel_tol=1e-9)
 
 
 @pytest.mark.parametrize(
@@ -68,6 +71,8 @@ def test_tum_reads_commas_and_normalises_quaternions(tmp_path):
         (read_tum, f"{TUM_HEADER}\n1.0 0 0 0 0 0 1\n", 2, "expected 8 numbers, found 7"),
         (read_tum, f"{TUM_HEADER}\n1.0 0 0 inf 0 0 0 1\n", 2, "non-finite"),
         (read_tum, f"{TUM_HEADER}\n# only comments\n", None, "no poses"),
+        (read_tum, f"{TUM_HEADER}\n1.0 0 0 0 0 0 0 1 # trailing\n", 2, "expected 8 numbers, found 10"),
+        (read_kitti, f"# a comment\n{KITTI_LINE}\n", 1, "expected 12 numbers, found 3"),
     ],
 )
 def test_malformed_files_name_file_and_line(tmp_path, reader, text, line, message):
@@ -127,3 +132,31 @@ def test_real_files(shared_data):
     est = read_tum(folder / "estimates" / "fr2_desk_ORB.txt")
     assert est.poses.dtype == torch.float64 and len(est) == 2893
     assert len(associate(gt.timestamps, est.timestamps)[0]) == 2223
+
+
+@pytest.mark.parametrize(
+    ("data", "what"),
+    [
+        (f"{TUM_HEADER}\n1.0 0 0 0 0 0 0 1\n".encode("utf-16"), "byte 0xff at offset 0"),  # with its BOM
+        (f"{TUM_HEADER}\n1.0 0 0 0 0 0 0 1\n".encode("utf-16-le"), "NUL byte at offset 1"),
+        (b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", "byte 0x89 at offset 0"),
+    ],
+)
+@pytest.mark.parametrize("reader", [read_kitti, read_tum])
+def test_files_that_are_not_text_name_the_file(tmp_path, reader, data, what):
+    path = tmp_path / "trajectory.txt"
+    path.write_bytes(data)
+    with pytest.raises(FormatError, match="not a text trajectory file") as info:
+        reader(path)
+    assert str(info.value).startswith(f"{path}: ") and what in str(info.value)
+
+
+def test_numpy_readers_give_the_tensors_values(tmp_path):
+    """`dvo.core.trajectory` is the one reader: `dvo.trajectory` wraps its arrays as tensors."""
+    path = tmp_path / "traj.txt"
+    write_tum(path, Trajectory(random_poses(10, seed=2), torch.arange(10, dtype=torch.float64) / 10))
+    arrays, tensors = numpy_reader.read_tum(path), read_tum(path)
+    assert isinstance(arrays.poses, np.ndarray) and isinstance(arrays.timestamps, np.ndarray)
+    assert np.array_equal(arrays.poses, tensors.poses.numpy())
+    assert np.array_equal(arrays.timestamps, tensors.timestamps.numpy())
+    assert np.array_equal(tensors.as_numpy().poses, arrays.poses)

@@ -1,45 +1,12 @@
-"""Absolute trajectory error (ATE): RMSE of positions after alignment, as `evaluate_ate.py`.
-
-`e_i = ||s R p_i + t - q_i||` with `(s, R, t)` from Umeyama's method on the associated positions
-(`se3` as the TUM tool, `sim3` with the scale for monocular estimates, `scale` only, or `none`).
-"""
+"""Absolute trajectory error (ATE) as a DDP-safe torchmetrics `Metric`; the formulas are `dvo.core.ate`."""
 
 from __future__ import annotations
 
-import math
-
 import torch
 
-from dvo.geometry import Alignment, AlignMode, umeyama
-from dvo.metrics.sequences import SequenceMetric, average
-
-
-def rmse(x: torch.Tensor) -> float:
-    """`sqrt(mean(x^2))` of a (N,) tensor; nan when empty."""
-    return float(torch.sqrt((x * x).mean())) if len(x) else math.nan
-
-
-def _positions(x: torch.Tensor) -> torch.Tensor:
-    """(N, 3) positions of (N, 3) positions or (N, 4, 4) poses."""
-    return x[:, :3, 3] if x.shape[-2:] == (4, 4) else x
-
-
-def ate_errors(
-    est: torch.Tensor, gt: torch.Tensor, align: AlignMode | str = AlignMode.SE3
-) -> tuple[torch.Tensor, Alignment]:
-    """Position errors after aligning the estimate onto the ground truth.
-
-    Args:
-        est: (N, 3) estimated positions or (N, 4, 4) poses, associated with
-        gt: (N, 3) ground-truth positions or (N, 4, 4) poses.
-        align: `none`, `se3`, `sim3` or `scale`.
-
-    Returns:
-        (N,) errors in metres, and the `Alignment` (estimate -> ground truth).
-    """
-    p, q = _positions(est).double(), _positions(gt).double()
-    alignment = umeyama(p, q, align)
-    return (alignment.apply_points(p) - q).norm(dim=-1), alignment
+from dvo.core.align import AlignMode
+from dvo.core.ate import ate_errors, ate_report
+from dvo.metrics.sequences import SequenceMetric, to_numpy
 
 
 class AbsoluteTrajectoryError(SequenceMetric):
@@ -48,7 +15,7 @@ class AbsoluteTrajectoryError(SequenceMetric):
     `update(est, gt, sequence)` takes associated positions (N, 3) or poses (N, 4, 4) of one
     sequence, aligned on their own. `compute()` returns the pooled `ate` (RMSE over all positions),
     `n_positions`, `per_sequence` (`ate`, `n_positions`, and `scale` for `sim3` / `scale`), and the
-    `average` of the per-sequence values.
+    `average` of the per-sequence values (`dvo.core.ate.ate_report`).
 
     Args:
         align: alignment of each sequence before the errors.
@@ -62,20 +29,11 @@ class AbsoluteTrajectoryError(SequenceMetric):
         self.align = AlignMode(align)
 
     def update(self, est: torch.Tensor, gt: torch.Tensor, sequence: str = "") -> None:
-        errors, alignment = ate_errors(est, gt, self.align)
-        self._append(sequence, {"error": errors}, scale=float(alignment.s))
-
-    def _summary(self, error: torch.Tensor, scale: torch.Tensor) -> dict:
-        out = {"ate": rmse(error), "n_positions": len(error)}
-        if self.align in (AlignMode.SIM3, AlignMode.SCALE):
-            out["scale"] = float(scale.mean()) if len(scale) else math.nan
-        return out
+        errors, alignment = ate_errors(to_numpy(est), to_numpy(gt), self.align)
+        self._append(sequence, {"error": errors}, scale=alignment.s)
 
     def compute(self) -> dict:
-        data = self._gathered()
-        per_sequence = {}
-        for i, name in enumerate(data.names):
-            rows, values = data.of(i)
-            per_sequence[name] = self._summary(rows["error"], values["scale"])
-        pooled = self._summary(data.rows["error"], data.values["scale"])
-        return {**pooled, "per_sequence": per_sequence, "average": average(per_sequence, ("ate",))}
+        data = self._by_sequence()
+        errors = {name: rows["error"] for name, (rows, _) in data.items()}
+        with_scale = self.align in (AlignMode.SIM3, AlignMode.SCALE)
+        return ate_report(errors, {name: values["scale"] for name, (_, values) in data.items()} if with_scale else None)
