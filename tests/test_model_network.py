@@ -44,7 +44,8 @@ def test_shapes(mode: str, T: int, H: int, W: int) -> None:
 
 def test_gradients_reach_every_parameter_in_full_mode() -> None:
     torch.manual_seed(0)
-    model = AdaptiveMemoryVO(mode="full", width=TINY, batch_norm=True, attention_temperature=0.2, learn_temperature=True)
+    model = AdaptiveMemoryVO(mode="full", width=TINY, batch_norm=True, attention_temperature=0.2,
+                             learn_temperature=True)
     out = model(torch.rand(2, 5, 3, 64, 64), motion_straight(2, 4, 0.7))
     (out.rel_vec.sum() + out.abs_vec.sum()).backward()
     silent = [n for n, p in model.named_parameters() if p.grad is None or not p.grad.abs().sum() > 0]
@@ -64,7 +65,7 @@ def test_no_temporal_is_full_path_with_uniform_alpha(monkeypatch: pytest.MonkeyP
     images, motion = torch.rand(1, 7, 3, 64, 64), motion_straight(1, 6, 0.3)
     reference = full(images, motion)
     monkeypatch.setattr(
-        refining_module, "temporal_attention", lambda G, slots, valid, temperature: refining_module.uniform_attention(valid)
+        refining_module, "temporal_attention", lambda G, slots, valid, tau: refining_module.uniform_attention(valid)
     )
     forced, out = full(images, motion), ablated(images, motion)
     torch.testing.assert_close(out.abs_vec, forced.abs_vec)

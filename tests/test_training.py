@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import signal
+import time
 from pathlib import Path
 
 import pytest
@@ -55,26 +58,40 @@ class CrashError(RuntimeError):
     """Stands for a process killed in the middle of training."""
 
 
-def test_resume_mid_epoch_gives_identical_weights(tiny_fit_args, monkeypatch):
-    """Train 8 steps straight; or crash at step 6 (last.ckpt from step 4), relaunch, finish: same weights."""
+@pytest.mark.parametrize("stop", ["crash", "ctrl_c"])
+def test_resume_mid_epoch_gives_identical_weights(tiny_fit_args, monkeypatch, stop):
+    """Train 8 steps straight; or stop during step 6 and relaunch: the same weights. A crash loses step 5
+    (last.ckpt from step 4); Ctrl+C finishes step 6, saves it, exits 1 and records `stopped`."""
     from dvo.lit.vo_module import VOModule
 
     common = [*tiny_fit_args, "--trainer.max_steps", "8", "--save_every_n_steps", "4"]
     assert main(["fit", *common, "--name", "straight"]) == 0
     real_step = VOModule.training_step
 
-    def crashing(self, batch, batch_idx):
-        if self.global_step == 6:
-            raise CrashError("killed")
+    def stopping(self, batch, batch_idx):
+        if self.global_step == 5:
+            if stop == "crash":
+                raise CrashError("killed")
+            os.kill(os.getpid(), signal.SIGINT)  # handled at the end of this step
         return real_step(self, batch, batch_idx)
 
-    monkeypatch.setattr(VOModule, "training_step", crashing)
-    with pytest.raises(CrashError):
+    monkeypatch.setattr(VOModule, "training_step", stopping)
+    with pytest.raises(CrashError if stop == "crash" else SystemExit) as stopped:
         main(["fit", *common, "--name", "halted"])
-    last = _runs(tiny_fit_args) / "halted" / "checkpoints" / "last.ckpt"
-    assert torch.load(last, weights_only=False)["global_step"] == 4
+    run = _runs(tiny_fit_args) / "halted"
+    last = run / "checkpoints" / "last.ckpt"
+    assert torch.load(last, weights_only=False)["global_step"] == (4 if stop == "crash" else 6)
+    fit = json.loads((run / "results.json").read_text())["fit"]
+    assert fit["status"] == ("failed" if stop == "crash" else "stopped") and fit["reason"]
+    if stop == "ctrl_c":
+        assert stopped.value.code == 1
+        signal.signal(signal.SIGINT, signal.getsignal(signal.SIGINT))  # after the run Ctrl+C is plain again
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1)
     monkeypatch.setattr(VOModule, "training_step", real_step)
     assert main(["fit", *common, "--name", "halted"]) == 0
+    assert json.loads((run / "results.json").read_text())["fit"]["status"] == "finished"
     a = _weights(_runs(tiny_fit_args) / "straight" / "checkpoints" / "last.ckpt")
     b = _weights(last)
     assert a.keys() == b.keys()

@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import json
 import math
+import signal
+import sys
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -35,24 +38,64 @@ def _split_metrics(trainer: L.Trainer, prefix: str) -> dict[str, float]:
 
 
 class LastCheckpoint(L.Callback):
-    """`last.ckpt` every `every_n_steps` training steps and when training ends (atomic, via the trainer's
-    checkpoint IO). A NaN loss raises before the step is counted, so the file always holds good weights."""
+    """`last.ckpt` every `every_n_steps` training steps, when training ends, and on Ctrl+C (atomic, via the
+    trainer's checkpoint IO). A NaN loss raises before the step is counted, so the file always holds good
+    weights.
+
+    Ctrl+C during `fit` is deferred to the end of the running step: the checkpoint is saved there, at a step
+    boundary (so the resumed run sees exactly the batches an uninterrupted one would), and then the
+    interrupt goes on as Lightning handles it (exit status 1, `results.json` records `stopped`). A second
+    Ctrl+C aborts at once. Under DDP the ranks agree on the step to stop at.
+    """
 
     def __init__(self, path: str | Path, every_n_steps: int) -> None:
         self.path, self.every_n_steps = Path(path), every_n_steps
         self._saved_step = -1
+        self._active = self._interrupted = False
+        self._previous_handler: Any = None
 
     def _save(self, trainer: L.Trainer) -> None:
         if trainer.global_step != self._saved_step:
             trainer.save_checkpoint(self.path)
             self._saved_step = trainer.global_step
 
+    def _on_sigint(self, signum: int, frame: Any) -> None:
+        """Defers the first Ctrl+C of a running fit to the end of the step; otherwise Python's default."""
+        if not self._active or self._interrupted:
+            raise KeyboardInterrupt
+        self._interrupted = True
+        print(f"\ninterrupted: saving {self.path} at the end of this step (Ctrl+C again to abort)", file=sys.stderr,
+              flush=True)
+
+    def on_fit_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        self._active, self._interrupted = True, False
+        if threading.current_thread() is threading.main_thread():
+            self._previous_handler = signal.signal(signal.SIGINT, self._on_sigint)
+
+    def _stop_deferring(self) -> None:
+        """Back to the handler fit started with. (Lightning's shutdown after an interrupt restores the handlers
+        it found; if ours is among them it behaves as Python's default once `_active` is off.)"""
+        self._active = False
+        if self._previous_handler is not None:
+            signal.signal(signal.SIGINT, self._previous_handler)
+            self._previous_handler = None
+
     def on_train_batch_end(self, trainer: L.Trainer, pl_module: L.LightningModule, *args: Any) -> None:
         if self.every_n_steps > 0 and trainer.global_step % self.every_n_steps == 0:
             self._save(trainer)
+        if trainer.strategy.reduce_boolean_decision(self._interrupted, all=False):
+            self._save(trainer)
+            self._stop_deferring()
+            raise KeyboardInterrupt
 
     def on_train_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         self._save(trainer)
+
+    def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        self._stop_deferring()
+
+    def on_exception(self, trainer: L.Trainer, pl_module: L.LightningModule, exception: BaseException) -> None:
+        self._stop_deferring()
 
 
 # The learning criterion of `time_to_accuracy`: both per-frame correlations on the validation sequences.
@@ -94,6 +137,19 @@ class ResultsCallback(L.Callback):
             return {"status": "finished" if finished else "stopped", "global_step": trainer.global_step,
                     "val": _split_metrics(trainer, "val/") or previous.get("val", {}),
                     "time_to_accuracy": self._reached or previous.get("time_to_accuracy")}
+
+        self._update(trainer, "fit", values)
+
+    def on_exception(self, trainer: L.Trainer, pl_module: L.LightningModule, exception: BaseException) -> None:
+        """An interrupted (Ctrl+C, SIGTERM) or failed `fit` says so in `results.json`, keeping what was measured."""
+        if trainer.state.fn != TrainerFn.FITTING:
+            return
+        stopped = isinstance(exception, (KeyboardInterrupt, SystemExit))
+
+        def values(previous: dict[str, Any]) -> dict[str, Any]:
+            return {**previous, "status": "stopped" if stopped else "failed", "global_step": trainer.global_step,
+                    "val": _split_metrics(trainer, "val/") or previous.get("val", {}),
+                    "reason": f"{type(exception).__name__}: {exception}".rstrip(": ")}
 
         self._update(trainer, "fit", values)
 
