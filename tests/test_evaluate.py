@@ -1,15 +1,21 @@
-"""`dvo evaluate` through the real entry point, on the real trajectories."""
+"""`dvo evaluate` through the real entry point, on the real trajectories: results, and refusals that
+name the file and the problem (exit 2, nothing written)."""
 
 from __future__ import annotations
 
 import json
 import shutil
+import subprocess
+import sys
+import warnings
 
+import numpy as np
 import pytest
 import torch
 
 from dvo.cli import main
 from dvo.evaluate import AVERAGE_LABEL, POOLED_LABEL, evaluate_kitti
+from dvo.metrics import AbsoluteTrajectoryError, AlignMode
 from dvo.trajectory import read_kitti
 
 ORB_00 = (0.6997337, 0.2533521, 3283)  # KITTI devkit values (see tests/test_metrics.py)
@@ -23,6 +29,7 @@ def files(shared_data):
         "orb00": folder / "estimates" / "KITTI_00_ORB.txt",
         "sptam00": folder / "estimates" / "KITTI_00_SPTAM.txt",
         "desk_gt": folder / "estimates" / "fr2_desk_groundtruth.txt",
+        "desk_orb": folder / "estimates" / "fr2_desk_ORB.txt",
         "desk_mono": folder / "estimates" / "fr2_desk_ORB_kf_mono.txt",
     }
 
@@ -131,3 +138,99 @@ def test_meaningless_tum_options_are_refused(files, option, capsys):
         main(args)
     assert exit_info.value.code == 2
     assert option[0] in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- refusals and reasons
+def _refused(args: list[str], out, capsys) -> str:
+    """The one-line error of `dvo evaluate` with `args`, which must exit 2 without writing `out`."""
+    assert main(["evaluate", *args, "--json", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert not out.exists() and captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("dvo evaluate: error: ")
+    return lines[0]
+
+
+@pytest.mark.parametrize("encoding", ["utf-16", "utf-16-le", "binary"])
+@pytest.mark.parametrize("which", ["gt", "est"])
+def test_files_that_are_not_text_are_refused_naming_the_file(files, tmp_path, capsys, encoding, which):
+    bad = tmp_path / "bad.txt"
+    text = files["orb00"].read_text()
+    bad.write_bytes(files["orb00"].read_bytes()[:4096].replace(b"\n", b"\0") if encoding == "binary"
+                    else text.encode(encoding))
+    paths = {"gt": files["gt00"], "est": files["orb00"], which: bad}
+    error = _refused(["--gt", str(paths["gt"]), "--est", str(paths["est"]), "--format", "kitti"],
+                     tmp_path / "out.json", capsys)
+    assert f"{bad}: not a text trajectory file" in error
+
+
+def _still_copy(source, path, fmt: str) -> None:
+    """`source` with every position replaced by the first one: an estimate that does not move."""
+    rows = [line.split() for line in source.read_text().splitlines() if line and not line.startswith("#")]
+    columns = (3, 7, 11) if fmt == "kitti" else (1, 2, 3)
+    path.write_text("".join(" ".join(rows[0][c] if c in columns else v for c, v in enumerate(r)) + "\n" for r in rows))
+
+
+@pytest.mark.parametrize("fmt", ["kitti", "tum"])
+def test_a_still_estimate_cannot_be_aligned_with_a_scale(files, tmp_path, capsys, fmt):
+    gt, est = (files["gt00"], files["orb00"]) if fmt == "kitti" else (files["desk_gt"], files["desk_orb"])
+    still = tmp_path / "still.txt"
+    _still_copy(est, still, fmt)
+    args = ["--gt", str(gt), "--est", str(still), "--format", fmt, "--align", "sim3"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the real fr2/desk ground truth repeats one stamp
+        error = _refused(args, tmp_path / "out.json", capsys)
+    assert f"{still}: cannot align the estimate (sim3): the estimate does not move" in error
+
+
+def test_an_estimate_of_two_poses_cannot_be_aligned(files, tmp_path, capsys):
+    gt, est = tmp_path / "gt.txt", tmp_path / "est.txt"
+    gt.write_text("".join(files["gt00"].read_text().splitlines(keepends=True)[:2]))
+    est.write_text("".join(files["orb00"].read_text().splitlines(keepends=True)[:2]))
+    error = _refused(["--gt", str(gt), "--est", str(est), "--format", "kitti"], tmp_path / "out.json", capsys)
+    assert f"{est}: cannot align the estimate (se3): se3 alignment needs at least 3 positions, got 2" in error
+
+
+def test_a_path_under_100_m_says_why_it_has_no_drift(shared_data, files, tmp_path, capsys):
+    """The real 51 poses of KITTI 06 (about 40 m) beside the whole of 00, in the directory form."""
+    short = shared_data / "kitti" / "dataset" / "poses" / "06.txt"
+    positions = read_kitti(short).positions.numpy()
+    length = float(np.linalg.norm(np.diff(positions, axis=0), axis=1).sum())
+    gt_dir, est_dir = tmp_path / "gt", tmp_path / "est"
+    for folder in (gt_dir, est_dir):
+        folder.mkdir()
+        shutil.copy(short, folder / "06.txt")
+    shutil.copy(files["gt00"], gt_dir / "00.txt")
+    shutil.copy(files["orb00"], est_dir / "00.txt")
+    out = tmp_path / "out.json"
+    assert main(["evaluate", "--gt-dir", str(gt_dir), "--est-dir", str(est_dir), "--format", "kitti",
+                 "--json", str(out)]) == 0
+    reason = f"t_rel/r_rel need a ground-truth path longer than 100 m; this one is {length:.1f} m"
+    assert f"note: 06: {reason}" in capsys.readouterr().out
+    result = json.loads(out.read_text())
+    short_result = result["sequences"]["06"]
+    assert short_result["t_rel"] is None and short_result["r_rel"] is None and short_result["n_segments"] == 0
+    assert short_result["drift_reason"] == reason and "drift_reason" not in result["sequences"]["00"]
+    assert result["average"]["t_rel"] is None and "06" in result["average"]["drift_reason"]
+    assert result["pooled"]["t_rel"] == pytest.approx(ORB_00[0], rel=2e-4) and "drift_reason" not in result["pooled"]
+
+
+def test_ate_is_se3_aligned_as_in_training(files, tmp_path, capsys):
+    """`ate` of `dvo evaluate` on KITTI (no alignment for drift) is training's `test/ate` (SE(3)-aligned)."""
+    out = tmp_path / "out.json"
+    assert main(["evaluate", "--gt", str(files["gt00"]), "--est", str(files["orb00"]), "--format", "kitti",
+                 "--json", str(out)]) == 0
+    assert "ATE after SE(3) alignment" in capsys.readouterr().out
+    result = json.loads(out.read_text())
+    assert (result["align"], result["ate_alignment"]) == ("none", "se3")
+    training = AbsoluteTrajectoryError(align=AlignMode.SE3)
+    training.update(read_kitti(files["orb00"]).poses, read_kitti(files["gt00"]).poses, sequence="00")
+    assert result["ate"] == pytest.approx(training.compute()["ate"], rel=1e-12)
+
+
+def test_evaluate_imports_neither_torch_nor_matplotlib(files):
+    args = ["evaluate", "--gt", str(files["gt00"]), "--est", str(files["orb00"]), "--format", "kitti"]
+    code = (f"import sys; from dvo.cli import main; main({args!r}); "
+            "print(*(m in sys.modules for m in ('torch', 'matplotlib', 'rich')))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.splitlines()[-1] == "False False False"

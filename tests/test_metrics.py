@@ -3,7 +3,8 @@
 `devkit_reference` follows `evaluate_odometry.cpp` of the KITTI devkit step by step, in its float32
 arithmetic (distances, trace, error sums); the TUM references follow `associate.py`,
 `evaluate_ate.py` (with the Sim(3) scale of the monocular variant) and `evaluate_rpe.py
---fixed_delta`. The values they give on the real files are recorded in `RECORDED`.
+--fixed_delta`. The values they give on the real files are recorded in `RECORDED`. evo, where installed,
+is a second oracle of the alignment, ATE and RPE errors.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ import torch
 from torchmetrics.utilities import dim_zero_cat
 
 from dvo import geometry
+from dvo.core.align import degeneracy, umeyama
+from dvo.evaluate import evaluate_kitti, evaluate_tum
 from dvo.metrics import (
     AbsoluteTrajectoryError,
     FlowEPE,
@@ -28,7 +31,7 @@ from dvo.metrics import (
     segment_errors,
     summarise,
 )
-from dvo.trajectory import associate, read_kitti, read_tum
+from dvo.trajectory import Trajectory, associate, read_kitti, read_tum
 from tests.reference import take_greedily
 
 REL = 2e-4  # agreement demanded with the official tools
@@ -282,6 +285,98 @@ def test_rpe_pairs_skip_the_last_pose_and_ground_truth_gaps():
     kept = np.r_[0:6, 15:20]
     gapped = rpe_errors(stamps, slow, stamps[kept], poses[kept])
     assert gapped.pairs[:, 0].tolist() == [0, 1, 2, 3, 4, 5, 13, 14, 15, 16]
+
+
+# ----------------------------------------------------------------------------- alignment
+@pytest.mark.parametrize("mode", ["se3", "sim3", "scale", "none"])
+def test_umeyama_recovers_known_transform(mode):
+    rng = np.random.default_rng(0)
+    src = rng.normal(size=(100, 3))
+    R = geometry.so3_exp(torch.tensor([0.3, -1.2, 2.0], dtype=torch.float64)).numpy() if mode in ("se3", "sim3") \
+        else np.eye(3)
+    s = {"sim3": 2.5, "scale": 0.3}.get(mode, 1.0)
+    t = np.array([1.0, -2.0, 0.5]) if mode in ("se3", "sim3") else np.zeros(3)
+    dst = s * src @ R.T + t
+    fit = umeyama(src, dst, mode)
+    np.testing.assert_allclose(fit.apply_points(src), dst, atol=1e-10, rtol=0)
+    assert fit.s == pytest.approx(s, abs=1e-10)
+
+
+def test_umeyama_reflection_case_gives_rotation():
+    src = np.random.default_rng(1).normal(size=(50, 3))
+    fit = umeyama(src, src * [1.0, 1.0, -1.0], "se3")  # a mirror: the best proper rotation
+    assert np.linalg.det(fit.R) > 0
+
+
+def test_alignment_degeneracies_are_named():
+    rng = np.random.default_rng(2)
+    moving, still = rng.normal(size=(20, 3)), np.tile([0.1, 0.2, 0.3], (20, 1))
+    line = np.outer(np.arange(20.0), [1.0, 2.0, 0.5])
+    assert "does not move" in degeneracy(still, moving, "sim3")
+    assert "ground truth does not move" in degeneracy(moving, still, "sim3")
+    assert "at least 3 positions, got 2" in degeneracy(moving[:2], moving[:2], "se3")
+    assert "origin" in degeneracy(np.zeros((20, 3)), moving, "scale")
+    assert degeneracy(still, moving, "se3") is None and degeneracy(still, moving, "none") is None
+    # On a line the rotation about it is free, but every optimal rotation gives the same errors.
+    assert degeneracy(line, moving, "sim3") is None
+    errors, _ = ate_errors(line, moving, "sim3")
+    spun = line @ geometry.so3_exp(torch.tensor([1.0, 2.0, 0.5], dtype=torch.float64) / 2.3).numpy().T
+    np.testing.assert_allclose(ate_errors(spun, moving, "sim3")[0], errors, atol=1e-9)
+
+
+# ----------------------------------------------------------------------------- evo as an oracle
+def evo_ate(est: np.ndarray, gt: np.ndarray, with_scale: bool) -> float:
+    """evo's APE (translation part, RMSE) of associated (N, 4, 4) poses after its Umeyama alignment."""
+    from evo.core import metrics, trajectory
+
+    ref, moving = trajectory.PosePath3D(poses_se3=list(gt)), trajectory.PosePath3D(poses_se3=list(est))
+    moving.align(ref, correct_scale=with_scale)
+    ape = metrics.APE(metrics.PoseRelation.translation_part)
+    ape.process_data((ref, moving))
+    return ape.get_statistic(metrics.StatisticsType.rmse)
+
+
+def evo_rpe(est: np.ndarray, gt: np.ndarray, pairs: np.ndarray, gt_pairs: np.ndarray) -> tuple[float, float]:
+    """evo's RPE formula (translation m, rotation deg, RMSE) on the given pose pairs.
+
+    evo's error is `inv(Q_rel) @ P_rel`, the TUM tool's `P_rel @ inv(Q_rel)`: on the reversed pair (j, i)
+    evo's error is the inverse of the tool's, whose translation has the same norm and rotation the same angle.
+    """
+    from evo.core import lie_algebra, metrics
+
+    E = [metrics.RPE.rpe_base(gt[gj], gt[gi], est[j], est[i]) for (i, j), (gi, gj) in zip(pairs, gt_pairs, strict=True)]
+    trans = np.array([np.linalg.norm(e[:3, 3]) for e in E])
+    rot = np.array([lie_algebra.so3_log_angle(e[:3, :3], degrees=True) for e in E])
+    return float(np.sqrt(np.mean(trans**2))), float(np.sqrt(np.mean(rot**2)))
+
+
+@pytest.mark.parametrize("align", ["none", "sim3"])
+def test_kitti_ate_equals_evo(kitti, align):
+    pytest.importorskip("evo", reason="evo is not installed (pip install -e '.[dev]')")
+    gt, estimates = kitti
+    est = estimates["KITTI_00_ORB.txt"]
+    result = evaluate_kitti(Trajectory(gt), Trajectory(est), align)
+    assert result["ate"] == pytest.approx(evo_ate(est.numpy(), gt.numpy(), with_scale=align == "sim3"), rel=1e-6)
+
+
+@pytest.mark.parametrize(("name", "align"), [("fr2_desk_ORB.txt", "se3"), ("fr2_desk_ORB_kf_mono.txt", "sim3")])
+def test_tum_ate_and_rpe_equal_evo(desk, name, align):
+    """On the pairs dvo associates and selects (those equal the TUM tools', above), alignment, ATE and the
+    RPE errors equal evo's."""
+    pytest.importorskip("evo", reason="evo is not installed (pip install -e '.[dev]')")
+    gt, estimates, _ = desk
+    est = estimates[name]
+    result = evaluate_tum(gt, est, align)
+    index_gt, index_est = associate(gt.timestamps, est.timestamps)
+    P, Q = est.poses.numpy(), gt.poses.numpy()
+    assert result["ate"] == pytest.approx(evo_ate(P[index_est], Q[index_gt], with_scale=align == "sim3"), rel=1e-6)
+    scale = result.get("scale", 1.0)
+    rpe = rpe_errors(est.timestamps, est.poses, gt.timestamps, gt.poses, scale=scale)
+    scaled = P.copy()
+    scaled[:, :3, 3] *= scale
+    trans, rot = evo_rpe(scaled, Q, rpe.pairs, rpe.gt_pairs)
+    assert (result["rpe_trans"], result["rpe_rot"]) == pytest.approx((trans, rot), rel=1e-6)
+    assert result["n_pairs"] == len(rpe.pairs) == RECORDED[name][3]
 
 
 # ----------------------------------------------------------------------------- DDP
