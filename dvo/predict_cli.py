@@ -26,7 +26,6 @@ from typing import Any
 
 import lightning as L
 import torch
-import yaml
 from jsonargparse import ArgumentParser
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColumn, Task, TextColumn, TimeElapsedColumn
 from rich.text import Text
@@ -41,6 +40,7 @@ from dvo.lit.prediction import FORMATS, file_format, write_trajectory
 from dvo.lit.vo_module import VOModule
 from dvo.model.streaming import StreamingVO
 from dvo.trajectory import Trajectory
+from dvo.yamlfile import read_mapping
 
 CHUNK = 100  # frames read at a time
 RSS_EVERY = 500  # frames between resident-memory samples in <seq>.json
@@ -53,7 +53,7 @@ def run_config(ckpt: Path, config: Path | None = None) -> dict[str, Any]:
     path = config or ckpt.parent.parent / CONFIG_NAME
     if not path.is_file():
         raise DataError(f"{path}: the run configuration of {ckpt} is missing (pass --config)")
-    raw = yaml.safe_load(path.read_text()) or {}
+    raw = read_mapping(path)
     if "model" not in raw:
         raise DataError(f"{path}: no `model` section, not a `dvo fit` configuration")
     return raw

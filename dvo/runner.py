@@ -16,10 +16,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from dvo.errors import ConfigError
+from dvo.errors import ConfigError, FormatError
 from dvo.lit.run import RunDir
+from dvo.yamlfile import read_mapping
 
 
 @dataclass
@@ -49,7 +48,12 @@ class RunSpec:
         return RunDir(Path(self.runs_dir) / self.name)
 
     def command(self, subcommand: str) -> list[str]:
-        cmd = [sys.executable, "-m", "dvo.cli", subcommand]
+        """The command line of `dvo <subcommand>` (fit or test) of this run."""
+        return [sys.executable, "-m", "dvo.cli", *self.arguments(subcommand)]
+
+    def arguments(self, subcommand: str) -> list[str]:
+        """The arguments of `dvo` for `subcommand`, starting with it."""
+        cmd = [subcommand]
         for c in self.configs:
             cmd += ["--config", c]
         cmd += ["--name", self.name, "--runs_dir", self.runs_dir]
@@ -77,19 +81,34 @@ def shared_cores(jobs: int) -> Iterator[str | None]:
         del os.environ["OMP_NUM_THREADS"]
 
 
-def read_run_file(path: str | Path, kind: str, required: tuple[str, ...]) -> dict[str, Any]:
-    """A sweep or search YAML file as a dict; `kind` names it in errors, `required` keys must be non-empty.
+_TYPE_NAMES = {str: "a string", list: "a list", dict: "a mapping", bool: "true or false"}
+
+
+def read_run_file(path: str | Path, kind: str, keys: dict[str, type], required: tuple[str, ...]) -> dict[str, Any]:
+    """A sweep or search YAML file as a dict; `kind` names it in errors.
+
+    Args:
+        path: the file.
+        kind: "sweep" or "search".
+        keys: every key the file may have, with the type of its value.
+        required: keys that must be present and non-empty.
 
     Raises:
-        ConfigError: the file is missing or a required key is missing or empty.
+        ConfigError: the file is missing.
+        FormatError: it is not YAML, not a mapping, or a key is unknown, of another type, missing or empty.
     """
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: {kind} file not found")
-    raw = yaml.safe_load(path.read_text()) or {}
+    raw = {key: value for key, value in read_mapping(path).items() if value is not None}  # `key:` alone: not given
+    if unknown := sorted(set(raw) - set(keys)):
+        raise FormatError(path, f"unknown keys {unknown}; a {kind} file has {sorted(keys)}")
+    for key, value in raw.items():
+        if not isinstance(value, keys[key]):
+            raise FormatError(path, f"`{key}` must be {_TYPE_NAMES[keys[key]]}, not {value!r}")
     for key in required:
         if not raw.get(key):
-            raise ConfigError(f"{path}: `{key}` is missing or empty")
+            raise FormatError(path, f"`{key}` is missing or empty")
     return raw
 
 
@@ -124,3 +143,17 @@ def execute(spec: RunSpec) -> dict[str, Any]:
             if code != 0:
                 raise ConfigError(f"run {spec.name}: `dvo {sub}` exited with status {code}; see {log}")
     return read_results(spec.run)
+
+
+def check_options(specs: list[RunSpec], source: Path) -> None:
+    """Parse each run's `dvo fit` options as its process would, running nothing: a mistyped option fails
+    here, at once, instead of in every run.
+
+    Raises:
+        ConfigError: the options of a run do not parse; the message names `source`, the run and the option.
+    """
+    from dvo.lit.cli import options_error  # Lightning is imported only when runs are about to start
+
+    for spec in specs:
+        if error := options_error(spec.arguments("fit")):
+            raise ConfigError(f"{source}: run {spec.name}: `dvo fit` refuses its options: {error}")

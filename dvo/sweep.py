@@ -18,6 +18,10 @@ finished cells and resumes interrupted ones from their `last.ckpt`. With `--jobs
 shared out: each cell gets `cores // N` threads (`OMP_NUM_THREADS`, unless it is set already), so N
 parallel cells do not oversubscribe the machine. The summary is written to
 `<runs_dir>/<name>/summary.md` and `summary.csv`.
+
+Options the sweep does not know (`--trainer.max_steps 50`) go to every cell's `dvo fit`. Before any cell
+starts, the `dvo fit` options of every cell to run are parsed as `dvo fit --print_config` would parse
+them, so a mistyped option fails at once, naming it, instead of in every cell.
 """
 
 from __future__ import annotations
@@ -31,10 +35,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from dvo.errors import ConfigError, DvoError
-from dvo.runner import RunSpec, execute, is_finished, read_results, read_run_file, shared_cores
+from dvo.errors import ConfigError, DvoError, FormatError
+from dvo.runner import RunSpec, check_options, execute, is_finished, read_results, read_run_file, shared_cores
 
 SUMMARY_METRICS = ("t_rel", "r_rel", "rpe_trans", "rpe_rot", "ate")
+SWEEP_KEYS = {"name": str, "configs": list, "grid": dict, "args": list, "labels": dict, "test": bool}
 
 
 @dataclass
@@ -50,20 +55,23 @@ class Sweep:
 
     @classmethod
     def load(cls, path: str | Path) -> Sweep:
+        """Read and check a sweep file.
+
+        Raises:
+            ConfigError: the file is missing.
+            FormatError: it is not YAML, or a key is unknown, of another type, missing or empty.
+        """
         path = Path(path)
-        raw = read_run_file(path, "sweep", ("configs", "grid"))
-        known = {"name", "configs", "grid", "args", "labels", "test"}
-        if unknown := sorted(set(raw) - known):
-            raise ConfigError(f"{path}: unknown keys {unknown}; a sweep file has {sorted(known)}")
+        raw = read_run_file(path, "sweep", SWEEP_KEYS, ("configs", "grid"))
         if bad := [k for k, v in raw["grid"].items() if not isinstance(v, list) or not v]:
-            raise ConfigError(f"{path}: grid values must be non-empty lists, not for {bad}")
+            raise FormatError(path, f"grid values must be non-empty lists, not for {bad}")
         return cls(
             name=raw.get("name", path.stem),
             configs=[str(c) for c in raw["configs"]],
             grid=raw["grid"],
             args=[str(a) for a in raw.get("args", [])],
             labels=raw.get("labels", {}),
-            test=bool(raw.get("test", True)),
+            test=raw.get("test", True),
         )
 
     def label(self, key: str) -> str:
@@ -135,11 +143,12 @@ def main(argv: list[str]) -> int:
     args, extra = parser.parse_known_args(argv)
     sweep = Sweep.load(args.sweep)
     cells = sweep.cells(args.runs_dir, extra)
+    todo = [spec for _, spec in cells if not is_finished(spec)]
+    check_options([spec for _, spec in cells] if args.dry_run else todo, Path(args.sweep))
     if args.dry_run:
         for _, spec in cells:
             print(" ".join(spec.command("fit")))
         return 0
-    todo = [spec for _, spec in cells if not is_finished(spec)]
     print(f"dvo sweep {sweep.name}: {len(cells)} cells, {len(cells) - len(todo)} finished, {len(todo)} to run")
     failures: list[str] = []
     jobs = max(1, args.jobs)

@@ -17,6 +17,10 @@ The study lives in `--storage` (default `sqlite:///<runs_dir>/<name>/study.db`; 
 for example a PostgreSQL database shared by several machines). Each trial is a run named
 `<name>-t<number>`. Running the command again continues the study until `--trials` trials are
 complete; a trial interrupted by a crash is retried with the same parameters and resumes its run.
+
+Space entries: `float` and `int` take `low` <= `high` and `log` (then `low` > 0), `categorical` takes
+`choices`. Options the command does not know go to every trial's `dvo fit`; they are parsed once, with
+the space's first point, before the study starts, so a mistyped option fails at once.
 """
 
 from __future__ import annotations
@@ -29,14 +33,53 @@ from typing import Any
 
 import optuna
 
-from dvo.errors import ConfigError
-from dvo.runner import RunSpec, execute, read_run_file
+from dvo.errors import ConfigError, FormatError
+from dvo.runner import RunSpec, check_options, execute, read_run_file
 
-_SUGGEST = {
-    "float": lambda t, k, s: t.suggest_float(k, s["low"], s["high"], log=s.get("log", False)),
-    "int": lambda t, k, s: t.suggest_int(k, s["low"], s["high"], log=s.get("log", False)),
-    "categorical": lambda t, k, s: t.suggest_categorical(k, s["choices"]),
-}
+# Keys of each kind of search-space entry besides `type`: (required, optional).
+_ENTRY_KEYS = {"float": (("low", "high"), ("log",)), "int": (("low", "high"), ("log",)),
+               "categorical": (("choices",), ())}
+SEARCH_KEYS = {"name": str, "configs": list, "args": list, "metric": str, "direction": str, "space": dict}
+
+
+def _suggest(trial: optuna.Trial, key: str, spec: dict[str, Any]) -> Any:
+    """The trial's value of the search-space entry `spec`."""
+    if spec["type"] == "categorical":
+        return trial.suggest_categorical(key, spec["choices"])
+    suggest = trial.suggest_float if spec["type"] == "float" else trial.suggest_int
+    return suggest(key, spec["low"], spec["high"], log=spec.get("log", False))
+
+
+def _range_problem(spec: dict[str, Any]) -> str | None:
+    """What is wrong with the values of a float or int range, or None."""
+    number = int if spec["type"] == "int" else int | float
+    low, high, log = spec["low"], spec["high"], spec.get("log", False)
+    if not all(isinstance(v, number) and not isinstance(v, bool) for v in (low, high)):
+        return f"low and high must be {'integers' if spec['type'] == 'int' else 'numbers'}, got {low!r} and {high!r}"
+    if low > high:
+        return f"low {low} is above high {high}"
+    if not isinstance(log, bool):
+        return f"log must be true or false, got {log!r}"
+    if log and low <= 0:
+        return f"a log range needs low > 0, got {low}"
+    return None
+
+
+def _entry_problem(spec: Any) -> str | None:
+    """What is wrong with one search-space entry (`{type: float, low: 1e-5, high: 1e-3}`), or None."""
+    if not isinstance(spec, dict):
+        return f"must be a mapping with `type` and its keys, not {spec!r}"
+    if spec.get("type") not in _ENTRY_KEYS:
+        return f"type must be one of {sorted(_ENTRY_KEYS)}, got {spec.get('type')!r}"
+    required, optional = _ENTRY_KEYS[spec["type"]]
+    if missing := [k for k in required if k not in spec]:
+        return f"missing {', '.join(f'`{k}`' for k in missing)} (a {spec['type']} entry has {list(required)})"
+    if unknown := sorted(set(spec) - {"type", *required, *optional}):
+        return f"unknown keys {unknown} (a {spec['type']} entry has {['type', *required, *optional]})"
+    if spec["type"] == "categorical":
+        choices = spec["choices"]
+        return None if isinstance(choices, list) and choices else f"choices must be a non-empty list, not {choices!r}"
+    return _range_problem(spec)
 
 
 @dataclass
@@ -52,14 +95,20 @@ class Search:
 
     @classmethod
     def load(cls, path: str | Path) -> Search:
+        """Read and check a search file.
+
+        Raises:
+            ConfigError: the file is missing.
+            FormatError: it is not YAML, or a key or a search-space entry is unknown, of another type or
+                missing, or a range is empty.
+        """
         path = Path(path)
-        raw = read_run_file(path, "search", ("configs", "space"))
+        raw = read_run_file(path, "search", SEARCH_KEYS, ("configs", "space"))
         for key, spec in raw["space"].items():
-            if spec.get("type") not in _SUGGEST:
-                kind = spec.get("type")
-                raise ConfigError(f"{path}: space.{key}.type must be one of {sorted(_SUGGEST)}, got {kind!r}")
+            if problem := _entry_problem(spec):
+                raise FormatError(path, f"space.{key}: {problem}")
         if raw.get("direction", "minimize") not in ("minimize", "maximize"):
-            raise ConfigError(f"{path}: direction must be minimize or maximize")
+            raise FormatError(path, f"direction must be minimize or maximize, not {raw['direction']!r}")
         return cls(
             name=raw.get("name", path.stem),
             configs=[str(c) for c in raw["configs"]],
@@ -69,11 +118,20 @@ class Search:
             args=[str(a) for a in raw.get("args", [])],
         )
 
+    def spec(self, name: str, overrides: dict[str, Any], extra: list[str], runs_dir: str) -> RunSpec:
+        """The run of one trial."""
+        return RunSpec(name, self.configs, overrides, [*self.args, *extra], runs_dir, self.name, test=False)
+
+    def first_point(self) -> dict[str, Any]:
+        """A point of the space (each range's low end, each first choice), to check the runs' options."""
+        return {key: spec["choices"][0] if spec["type"] == "categorical" else spec["low"]
+                for key, spec in self.space.items()}
+
 
 def _retry_interrupted(study: optuna.Study) -> None:
     """Trials left RUNNING by a killed process fail, and their parameters are queued again."""
     for trial in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
-        study._storage.set_trial_state_values(trial._trial_id, optuna.trial.TrialState.FAIL)
+        study.tell(trial.number, state=optuna.trial.TrialState.FAIL)
         study.enqueue_trial(trial.params, user_attrs={"retry_of": trial.number, "run": trial.user_attrs.get("run")})
 
 
@@ -86,6 +144,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of the TPE sampler")
     args, extra = parser.parse_known_args(argv)
     search = Search.load(args.search)
+    check_options([search.spec(f"{search.name}-t0", search.first_point(), extra, args.runs_dir)], Path(args.search))
     folder = Path(args.runs_dir) / search.name
     folder.mkdir(parents=True, exist_ok=True)
     storage = args.storage or f"sqlite:///{folder / 'study.db'}"
@@ -99,11 +158,11 @@ def main(argv: list[str]) -> int:
     _retry_interrupted(study)
 
     def objective(trial: optuna.Trial) -> float:
-        overrides = {k: _SUGGEST[s["type"]](trial, k, s) for k, s in search.space.items()}
+        overrides = {k: _suggest(trial, k, s) for k, s in search.space.items()}
         name = trial.user_attrs.get("run") or f"{search.name}-t{trial.number}"
         trial.set_user_attr("run", name)
-        spec = RunSpec(name, search.configs, overrides, [*search.args, *extra], args.runs_dir, search.name, test=False)
-        value = execute(spec).get("fit", {}).get("val", {}).get(search.metric, math.nan)
+        results = execute(search.spec(name, overrides, extra, args.runs_dir))
+        value = results.get("fit", {}).get("val", {}).get(search.metric, math.nan)
         if not math.isfinite(value):
             raise ConfigError(f"run {name}: no finite {search.metric} in its results.json")
         return value

@@ -1,12 +1,16 @@
-"""`dvo sweep` cell scheduling without training: the CPU threads each parallel cell gets."""
+"""`dvo sweep` and `dvo tune` without training: the CPU threads each parallel cell gets, one-line errors for
+malformed sweep and search files and mistyped options (before anything runs), retried trials."""
 
 import os
+import re
 from pathlib import Path
 
+import optuna
 import pytest
 import yaml
 
-from dvo import sweep
+from dvo import sweep, tune
+from dvo.cli import main
 
 
 def _grid(tmp_path: Path) -> Path:
@@ -43,3 +47,84 @@ def test_one_job_leaves_the_threads_alone(launched, monkeypatch, tmp_path) -> No
     monkeypatch.delenv("OMP_NUM_THREADS")
     sweep.main([str(_grid(tmp_path)), "--runs-dir", str(tmp_path / "runs")])
     assert {threads for _, threads in launched} == {None}
+
+
+def _dvo(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
+    """`dvo ARGV` through the real entry point: (exit status, stderr)."""
+    code = main(argv)
+    return code, capsys.readouterr().err
+
+
+def _file(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "study.yaml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("command", ["sweep", "tune"])
+@pytest.mark.parametrize(("text", "message"), [
+    ("name: g\nconfigs: [conf/demo.yaml]\ngrid:\n  seed_everything: [0, 1\n  lr: 2\n",
+     r"study\.yaml:5: invalid YAML at column 5: expected ',' or '\]', but got ':'"),
+    ("- conf/demo.yaml\n- grid\n", r"study\.yaml: the top level must be a mapping of keys, not a list$"),
+    ("just words\n", r"study\.yaml: the top level must be a mapping of keys, not a str$"),
+    ("configs: conf/demo.yaml\n", r"study\.yaml: `configs` must be a list, not 'conf/demo\.yaml'$"),
+])
+def test_malformed_run_files_are_one_line_errors(command, text, message, tmp_path, capsys) -> None:
+    code, err = _dvo([command, str(_file(tmp_path, text)), "--trials", "1", "--runs-dir", str(tmp_path / "runs")]
+                     if command == "tune" else [command, str(_file(tmp_path, text)), "--runs-dir",
+                                                str(tmp_path / "runs")], capsys)
+    assert code == 2 and len(err.splitlines()) == 1 and "<unicode string>" not in err
+    assert re.search(f"^dvo {command}: error: .*{message}", err.strip()), err
+    assert not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize(("entry", "message"), [
+    ("{type: float, low: 1.0e-5}", r"space\.model\.init_args\.lr: missing `high`"),
+    ("{type: float, high: 1.0e-3}", r"space\.model\.init_args\.lr: missing `low`"),
+    ("{type: float, low: 1.0e-3, high: 1.0e-5}", r"space\.model\.init_args\.lr: low 0\.001 is above high 1e-05"),
+    ("{type: uniform, low: 0, high: 1}", r"space\.model\.init_args\.lr: type must be one of .* got 'uniform'"),
+    ("{low: 0, high: 1}", r"space\.model\.init_args\.lr: type must be one of .* got None"),
+    ("{type: float, low: 0, high: 1, step: 0.1}", r"space\.model\.init_args\.lr: unknown keys \['step'\]"),
+    ("{type: float, low: 0, high: 1, log: true}", r"space\.model\.init_args\.lr: a log range needs low > 0"),
+    ("{type: float, low: a, high: 1}", r"space\.model\.init_args\.lr: low and high must be numbers"),
+    ("{type: int, low: 1.5, high: 4}", r"space\.model\.init_args\.lr: low and high must be integers"),
+    ("{type: categorical, choices: []}", r"space\.model\.init_args\.lr: choices must be a non-empty list"),
+    ("1.0e-4", r"space\.model\.init_args\.lr: must be a mapping with `type`"),
+])
+def test_bad_search_space_entries_name_the_key(entry, message, tmp_path, capsys) -> None:
+    search = _file(tmp_path, f"configs: [conf/demo.yaml]\nspace:\n  model.init_args.lr: {entry}\n")
+    code, err = _dvo(["tune", str(search), "--trials", "1", "--runs-dir", str(tmp_path / "runs")], capsys)
+    assert code == 2 and len(err.splitlines()) == 1
+    assert re.search(f"study\\.yaml: {message}", err), err
+    assert not (tmp_path / "runs").exists()
+
+
+def test_a_mistyped_sweep_option_fails_before_any_cell_runs(launched, tmp_path, capsys) -> None:
+    grid = _grid(tmp_path)
+    before = grid.read_bytes()
+    code, err = _dvo(["sweep", str(grid), "--runs-dir", str(tmp_path / "runs"), "--trainer.max_stepz", "3"], capsys)
+    assert code == 2 and len(err.splitlines()) == 1
+    assert f"{grid}: run grid-seed_everything0: `dvo fit` refuses its options: unrecognized arguments: " \
+           "--trainer.max_stepz 3" in err
+    assert launched == [] and not (tmp_path / "runs").exists() and grid.read_bytes() == before
+
+
+def test_a_mistyped_tune_option_fails_before_the_study_is_created(tmp_path, capsys) -> None:
+    search = _file(tmp_path, "name: s\nconfigs: [conf/demo.yaml]\nspace:\n"
+                             "  model.init_args.lr: {type: float, low: 1.0e-5, high: 1.0e-3, log: true}\n")
+    code, err = _dvo(["tune", str(search), "--trials", "1", "--runs-dir", str(tmp_path / "runs"),
+                      "--model.init_args.lrr", "1"], capsys)
+    assert code == 2 and "Parser key \"model\": dvo.lit.vo_module.VOModule: Option 'lrr' is not accepted" in err
+    assert not (tmp_path / "runs").exists()
+
+
+def test_interrupted_trials_fail_and_are_queued_again() -> None:
+    study = optuna.create_study()
+    trial = study.ask()
+    lr = trial.suggest_float("model.init_args.lr", 1e-5, 1e-3, log=True)
+    trial.set_user_attr("run", "s-t0")  # the process running it was killed: the trial stays RUNNING
+    tune._retry_interrupted(study)
+    assert [t.state.name for t in study.get_trials(deepcopy=False)] == ["FAIL", "WAITING"]
+    retry = study.ask()  # the next trial takes the queued parameters and run
+    assert retry.suggest_float("model.init_args.lr", 1e-5, 1e-3, log=True) == lr
+    assert retry.user_attrs == {"retry_of": 0, "run": "s-t0"}

@@ -9,9 +9,12 @@ with the same wandb run id and step counter.
 
 from __future__ import annotations
 
+import io
 import os
+import re
 import sys
 import warnings
+from contextlib import redirect_stderr, redirect_stdout
 from pathlib import Path
 from typing import Any
 
@@ -119,3 +122,29 @@ def lightning_main(argv: list[str]) -> int:
     )
     return 0
 
+
+
+# jsonargparse's complaint about the class given for a subclass option (`model`, `data`), inside its list of
+# the union's subtypes that did not fit.
+_CLASS_PROBLEM = re.compile(r"- Problem with given class_path '([^']+)':\n(.*?)(?=^\s*- |\Z)", re.DOTALL | re.MULTILINE)
+
+
+def _one_line(error: str) -> str:
+    """jsonargparse's error on one line; for a subclass option, only what the given class's parser said."""
+    if found := _CLASS_PROBLEM.search(error):
+        error = f"{error.splitlines()[0]} {found.group(1)}: {found.group(2)}"
+    return " ".join(error.split())
+
+
+def options_error(argv: list[str]) -> str | None:
+    """What `dvo <argv>` (a Lightning subcommand and its options) refuses in its options, on one line; None
+    when they parse. Nothing runs: the options are parsed with `--print_config`, whose output is dropped."""
+    err = io.StringIO()
+    with redirect_stdout(io.StringIO()), redirect_stderr(err):
+        try:
+            lightning_main([*argv, "--print_config"])
+        except SystemExit as stop:
+            if not stop.code:
+                return None
+    found = re.search(r"^error: (.*)", err.getvalue(), re.DOTALL | re.MULTILINE)
+    return _one_line(found.group(1) if found else err.getvalue())
