@@ -49,9 +49,9 @@ def test_tum_round_trip(tmp_path):
     torch.testing.assert_close(back.poses, trajectory.poses, rtol=0, atol=1e-12)
 
 
-def test_tum_reads_commas_and_normalises_quaternions(tmp_path):
+def test_tum_reads_commas_comments_and_normalises_quaternions(tmp_path):
     path = tmp_path / "traj.txt"
-    path.write_text(f"{TUM_HEADER}\n1.0,1,2,3,0,0,0,1.001\n2.0 1 2 3 0 0 0.7071 0.7071\n")
+    path.write_text(f"{TUM_HEADER}\n1.0,1,2,3,0,0,0,1.001  # a comment\n\n  # another\n2.0 1 2 3 0 0 0.7071 0.7071\n")
     trajectory = read_tum(path)
     assert trajectory.positions.tolist() == [[1, 2, 3], [1, 2, 3]]
     assert float(orthonormality_error(trajectory.poses[:, :3, :3]).max()) < 1e-12
@@ -71,7 +71,7 @@ def test_tum_reads_commas_and_normalises_quaternions(tmp_path):
         (read_tum, f"{TUM_HEADER}\n1.0 0 0 0 0 0 1\n", 2, "expected 8 numbers, found 7"),
         (read_tum, f"{TUM_HEADER}\n1.0 0 0 inf 0 0 0 1\n", 2, "non-finite"),
         (read_tum, f"{TUM_HEADER}\n# only comments\n", None, "no poses"),
-        (read_tum, f"{TUM_HEADER}\n1.0 0 0 0 0 0 0 1 # trailing\n", 2, "expected 8 numbers, found 10"),
+        (read_tum, f"{TUM_HEADER}\n1.0 0 0 0 0 0 0 1 # trailing\n2.0 0 0 0 0 0 1\n", 3, "expected 8 numbers, found 7"),
         (read_kitti, f"# a comment\n{KITTI_LINE}\n", 1, "expected 12 numbers, found 3"),
     ],
 )

@@ -2,8 +2,9 @@
 
 * KITTI: one pose per line, 12 numbers, the top 3x4 rows of the camera-to-world matrix `T_w_c`,
   row-major; line i is frame i (no timestamp).
-* TUM: `timestamp tx ty tz qx qy qz qw` (quaternion x y z w), `#` comment lines; as the TUM tools,
-  commas are accepted as separators and the quaternion is normalised.
+* TUM: `timestamp tx ty tz qx qy qz qw` (quaternion x y z w); `#` starts a comment (a whole line, or the
+  end of one, as numpy and evo read these files); as the TUM tools, commas are accepted as separators and
+  the quaternion is normalised.
 
 Malformed files raise `dvo.errors.FormatError` naming the file and line; nothing is skipped silently.
 `dvo.trajectory` gives the same trajectories as torch tensors and writes trajectory files.
@@ -12,7 +13,6 @@ Malformed files raise `dvo.errors.FormatError` naming the file and line; nothing
 from __future__ import annotations
 
 import io
-import re
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,7 +31,6 @@ if TYPE_CHECKING:
 KITTI_COLUMNS = 12
 TUM_COLUMNS = 8
 ROTATION_TOLERANCE = 1e-2  # largest |R^T R - I| entry, |det R - 1| or |‖q‖ - 1| accepted in a file
-_COMMENT_LINE = re.compile(r"^[^\S\n]*#.*$", re.MULTILINE)  # a TUM comment: "#" first on its line
 
 
 @dataclass
@@ -90,9 +89,13 @@ def _read_text(path: Path) -> str:
 
 
 def _fields(line: str, comments: bool) -> list[str]:
-    """The numbers of a data line, [] for a blank or comment line."""
-    fields = line.replace(",", " ").split() if comments else line.split()
-    return [] if comments and fields and fields[0].startswith("#") else fields
+    """The fields of a line: whitespace-separated, and with `comments` also comma-separated, up to a `#`."""
+    return line.split("#", 1)[0].replace(",", " ").split() if comments else line.split()
+
+
+def _is_data(line: str, comments: bool) -> bool:
+    """Whether a line holds fields (is neither blank nor, with `comments`, only a comment)."""
+    return bool((line.split("#", 1)[0].replace(",", " ") if comments else line).strip())
 
 
 @dataclass
@@ -113,21 +116,18 @@ class _Rows:
 
     def line(self, row: int) -> int:
         """1-based line number of data row `row`."""
-        numbers = [n for n, line in enumerate(self.text.splitlines(), start=1) if _fields(line, self.comments)]
-        return numbers[row]
+        return [n for n, line in enumerate(self.text.splitlines(), start=1) if _is_data(line, self.comments)][row]
 
 
 def _read_rows(path: Path, columns: int, comments: bool) -> _Rows:
     """The numbers of every data line. numpy's C parser reads a well-formed file (3x faster than Python);
     a file it refuses goes through `_read_lines`, which names the first bad line."""
     text = _read_text(path)
-    data = text.replace(",", " ") if comments else text
-    if comments:
-        data = _COMMENT_LINE.sub("", data)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error")  # an empty file warns; let the line-by-line reader explain it
-            values = np.loadtxt(io.StringIO(data), dtype=np.float64, comments=None, ndmin=2)
+            data = io.StringIO(text.replace(",", " ") if comments else text)
+            values = np.loadtxt(data, dtype=np.float64, comments="#" if comments else None, ndmin=2)
     except (ValueError, UserWarning):
         values = None
     if values is None or values.shape[1] != columns or not len(values):
@@ -200,6 +200,6 @@ def read_tum(path: str | Path) -> Trajectory:
     kept = np.flatnonzero(last)
     table = rows.values[kept]
     q = table[:, 4:8]
-    unit = np.abs(np.linalg.norm(q, axis=-1) - 1) < ROTATION_TOLERANCE
+    unit = np.abs(np.sqrt(np.sum(q * q, axis=-1)) - 1) < ROTATION_TOLERANCE
     rows.check(unit, f"quaternion does not have unit norm (tolerance {ROTATION_TOLERANCE})", kept)
     return Trajectory(make_pose(quat_to_rotmat(q), table[:, 1:4]), table[:, 0].copy())
