@@ -11,12 +11,17 @@ method has no metric scale: the length of each frame-pair translation is the nor
 relative translation, as monocular VISO2 is evaluated in the papers.
 
 A pair with too little parallax for a translation direction (most RANSAC inliers fail the cheirality
-test, as under pure rotation) keeps the rotation of the essential matrix and no translation: status
-`rotation_only`, counted apart, not lost. A pair whose tracking fails (too few features, matches or
+test, as under pure rotation) keeps the rotation of the essential matrix: status `rotation_only`, counted
+apart. Its translation is the direction of the last `ok` pair at the pair's ground-truth length (none before
+any `ok` pair); a rotation-only pair whose ground-truth step is longer than `MOVING` has an unmeasured
+translation and counts towards "lost track" like a lost pair (a hand-held camera turning on the spot does
+not, a car on a highway does). The cheirality test keeps points up to `max_depth` baselines away
+(OpenCV's default, 50, rejects the distant points of highway footage, whose pairs then all look
+rotation-only). A pair whose tracking fails (too few features, matches or
 RANSAC inliers, a failed solver) is *lost*: its status says why, and the lost-frame policy replaces its
 motion (`constant_velocity`: the last tracked rotation and translation direction, with the pair's
 ground-truth length; `identity`: no motion). A sequence with more than `lost_fraction` of its pairs lost
-is marked "lost track" (the X of the paper's tables).
+(or rotation-only while moving, below) is marked "lost track" (the X of the paper's tables).
 
 Outputs per sequence in `--out`: `<seq>.txt` (KITTI pose file, or TUM file with the frames' timestamps)
 and `<seq>.json` (status summary, per-frame status and metrics); a table of the metrics is printed.
@@ -56,6 +61,7 @@ KNN = 2  # neighbours per descriptor for the ratio test
 ESSENTIAL_METHOD = cv2.USAC_MAGSAC
 TABLE_WIDTH = 140  # characters; the table's 13 columns do not fit the 80 of a pipe
 MIN_MOTION = 1e-3  # m, ground-truth steps shorter than this carry no translation direction to compare
+MOVING = 0.05  # m per frame: a rotation-only pair whose ground-truth step is longer lost its translation
 
 
 class Status(str, Enum):
@@ -86,8 +92,10 @@ class BaselineConfig:
         min_matches: fewest matches (and keypoints) to attempt an essential matrix.
         min_inliers: fewest RANSAC inliers, and fewest points passing the cheirality check.
         min_in_front: fraction of the RANSAC inliers that must triangulate in front of both cameras (and
-            nearer than `cv2.recoverPose`'s 50 baselines); below it the pair has too little parallax for a
-            translation direction and only its rotation is kept (`Status.ROTATION_ONLY`).
+            nearer than `max_depth` baselines); below it the pair has too little parallax for a
+            translation direction and only its rotation is measured (`Status.ROTATION_ONLY`).
+        max_depth: farthest triangulated point the cheirality test counts, in baselines (`distanceThresh`
+            of `cv2.recoverPose`, whose default is 50).
         ransac_threshold: RANSAC inlier threshold, pixels (at the tracked size).
         ransac_confidence: RANSAC confidence.
         lost_policy: `constant_velocity` or `identity`, the motion of a lost frame.
@@ -103,6 +111,7 @@ class BaselineConfig:
     min_matches: int = 30
     min_inliers: int = 20
     min_in_front: float = 0.5
+    max_depth: float = 200.0
     ransac_threshold: float = 1.0
     ransac_confidence: float = 0.999
     lost_policy: str = "constant_velocity"
@@ -114,6 +123,8 @@ class BaselineConfig:
             raise ConfigError(f"detector must be one of {', '.join(DETECTORS)}, got {self.detector!r}")
         if self.lost_policy not in LOST_POLICIES:
             raise ConfigError(f"lost_policy must be one of {', '.join(LOST_POLICIES)}, got {self.lost_policy!r}")
+        if not self.max_depth > 0:
+            raise ConfigError(f"max_depth must be > 0 baselines, got {self.max_depth}")
         if not 0.0 <= self.lost_fraction <= 1.0:
             raise ConfigError(f"lost_fraction must lie in [0, 1], got {self.lost_fraction}")
         if not 0.0 <= self.min_in_front <= 1.0:
@@ -160,6 +171,7 @@ class BaselineResult:
         poses: (N, 4, 4) float64 camera-to-world, frame 0 the ground-truth pose of frame 0.
         timestamps: (N,) float64 seconds.
         status: N statuses; frame i tells how the motion from frame i - 1 was obtained.
+        steps: (N,) float64 ground-truth length of the step from frame i - 1 (0 for frame 0), metres.
         matches: (N,) int ratio-test matches with the previous frame (0 for frame 0).
         inliers: (N,) int inliers of that pair.
         seconds: tracking time of the whole sequence (decoding included).
@@ -171,6 +183,7 @@ class BaselineResult:
     poses: np.ndarray
     timestamps: np.ndarray
     status: list[Status]
+    steps: np.ndarray
     matches: np.ndarray
     inliers: np.ndarray
     seconds: float
@@ -186,9 +199,16 @@ class BaselineResult:
         return int(self.lost.sum())
 
     @property
+    def unmeasured(self) -> np.ndarray:
+        """(N,) bool, frames whose translation was not measured although the camera moved: lost frames and
+        rotation-only pairs with a ground-truth step longer than `MOVING`."""
+        rotation_only = np.array([s is Status.ROTATION_ONLY for s in self.status])
+        return self.lost | (rotation_only & (self.steps > MOVING))
+
+    @property
     def lost_fraction(self) -> float:
-        """Lost frames over the N - 1 tracked pairs."""
-        return self.n_lost / max(len(self.status) - 1, 1)
+        """Unmeasured frames (see `unmeasured`) over the N - 1 tracked pairs."""
+        return int(self.unmeasured.sum()) / max(len(self.status) - 1, 1)
 
     @property
     def longest_lost(self) -> int:
@@ -215,6 +235,7 @@ class BaselineResult:
             "longest_lost": self.longest_lost,
             "lost_track": self.lost_track,
             "n_rotation_only": self.status.count(Status.ROTATION_ONLY),
+            "n_unmeasured": int(self.unmeasured.sum()),
             "seconds_per_frame": self.seconds_per_frame,
             "status_counts": {k: v for k, v in counts.items() if v},
             "status": [s.value for s in self.status],
@@ -266,12 +287,14 @@ def match(a: Features, b: Features, ratio: float) -> tuple[np.ndarray, np.ndarra
     return a.points[index_a], b.points[index_b]
 
 
-def _recover(E: np.ndarray, pts_a: np.ndarray, pts_b: np.ndarray, K: np.ndarray,
-             inlier_mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
-    """Best decomposition over the 3x3 candidates stacked in E ((3k, 3)): (points in front, R, t, that E)."""
+def _recover(E: np.ndarray, pts_a: np.ndarray, pts_b: np.ndarray, K: np.ndarray, inlier_mask: np.ndarray,
+             max_depth: float) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """Best decomposition over the 3x3 candidates stacked in E ((3k, 3)): (points in front and nearer than
+    `max_depth` baselines, R, t, that E)."""
     best = (-1, np.eye(3), np.zeros(3), E[:3])
     for candidate in np.split(E, len(E) // 3):
-        good, R, t, _ = cv2.recoverPose(candidate, pts_a, pts_b, K, mask=inlier_mask.copy())
+        good, R, t, _, _ = cv2.recoverPose(candidate, pts_a, pts_b, K, distanceThresh=max_depth,
+                                           mask=inlier_mask.copy())
         if good > best[0]:
             best = (int(good), R, t.ravel(), candidate)
     return best
@@ -313,7 +336,7 @@ def estimate_motion(a: Features, b: Features, K: np.ndarray, config: BaselineCon
     inliers = 0 if mask is None else int(mask.sum())
     if E is None or E.shape[1:] != (3,) or inliers < config.min_inliers:
         return PairMotion(Status.FEW_INLIERS, matches=n, inliers=inliers)
-    good, R, t, E = _recover(E, pts_a, pts_b, K, mask)
+    good, R, t, E = _recover(E, pts_a, pts_b, K, mask, config.max_depth)
     if good < max(config.min_inliers, config.min_in_front * inliers):
         return PairMotion(Status.ROTATION_ONLY, smallest_rotation(E), np.zeros(3), n, inliers)
     return PairMotion(Status.OK, R, t / np.linalg.norm(t), n, good)
@@ -330,9 +353,12 @@ def step_pose(R: np.ndarray, t: np.ndarray, length: float) -> np.ndarray:
 def step_of(motion: PairMotion, last_good: PairMotion | None, policy: str, length: float) -> np.ndarray:
     """(4, 4) motion of a frame pair: its own when tracked, else the lost-frame policy's.
 
-    `constant_velocity` repeats the rotation and translation direction of `last_good` (the last `Status.OK`
-    pair) at this pair's ground-truth `length`; `identity`, and a loss before any tracked pair, give no motion.
+    A rotation-only pair takes the translation direction of `last_good` (the last `Status.OK` pair), none
+    before it. `constant_velocity` repeats the rotation and translation direction of `last_good` at this
+    pair's ground-truth `length`; `identity`, and a loss before any tracked pair, give no motion.
     """
+    if motion.status is Status.ROTATION_ONLY and last_good is not None:
+        return step_pose(motion.R, last_good.t, length)
     if motion.status in TRACKED:
         return step_pose(motion.R, motion.t, length)
     if policy == "constant_velocity" and last_good is not None:
@@ -390,7 +416,7 @@ def run_baseline(sequence: Sequence, size: tuple[int, int] | None = None,
         previous = current
     seconds = time.perf_counter() - start
     return BaselineResult(sequence.name, sequence.dataset, poses, np.asarray(sequence.timestamps, np.float64),
-                          status, matches, inliers, seconds, config)
+                          status, np.concatenate([[0.0], lengths]), matches, inliers, seconds, config)
 
 
 def relative_errors(est: np.ndarray, gt: np.ndarray) -> dict[str, float]:
@@ -488,17 +514,35 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--features", type=int, default=defaults.features, help="keypoints per frame")
     parser.add_argument("--detector", choices=DETECTORS, default=defaults.detector)
     parser.add_argument("--patch-size", type=int, default=defaults.patch_size, help="ORB patch and border, px")
+    parser.add_argument("--max-depth", type=float, default=defaults.max_depth,
+                        help="farthest point of the cheirality test, baselines (OpenCV: 50)")
     parser.add_argument("--lost-policy", choices=LOST_POLICIES, default=defaults.lost_policy)
     parser.add_argument("--lost-fraction", type=float, default=defaults.lost_fraction,
                         help="mark a sequence 'lost track' above this fraction of lost frames")
     return parser
 
 
+def check_out(out: Path, root: Path, names: list[str]) -> None:
+    """Refuse an `--out` inside the dataset (it holds the ground truth: `<root>/poses/06.txt` is `06.txt` of
+    `--out <root>/poses`), a file, or a `<seq>.txt` there that an earlier `dvo baseline` did not write (it has
+    no `<seq>.json` beside it)."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"{out}: --out is a file, not a folder")
+    if out.resolve().is_relative_to(root.resolve()):
+        raise ConfigError(f"{out}: --out lies inside the dataset --root {root}; the trajectories would be written "
+                          "among its files (the ground truth among them); choose a folder outside it")
+    for name in names:
+        if (out / f"{name}.txt").exists() and not (out / f"{name}.json").is_file():
+            raise ConfigError(f"{out / (name + '.txt')}: exists and was not written by dvo baseline (no "
+                              f"{name}.json beside it); it would be overwritten; choose another --out")
+
+
 def main(argv: list[str]) -> int:
     """Run `dvo baseline`; returns the exit status."""
     args = _parser().parse_args(argv)
+    check_out(args.out, Path(args.root), args.sequences)
     config = BaselineConfig(features=args.features, detector=args.detector, lost_policy=args.lost_policy,
-                            lost_fraction=args.lost_fraction, patch_size=args.patch_size)
+                            lost_fraction=args.lost_fraction, patch_size=args.patch_size, max_depth=args.max_depth)
     console = Console()
     console.width = max(console.width, TABLE_WIDTH)
     rows = []

@@ -77,8 +77,9 @@ def test_tum_rpy_tracks_rotations(shared_data):
     result = run_baseline(sequence)
     assert result.poses.shape == (60, 4, 4) and not result.lost_track
     np.testing.assert_array_equal(result.timestamps, sequence.timestamps)
-    # Millimetre baselines under degrees of rotation: no translation direction, the rotation is kept.
-    assert result.status.count(Status.ROTATION_ONLY) > 50
+    # Millimetre baselines under degrees of rotation: about half the pairs have no translation direction
+    # (31 of 59 at max_depth 200; 58 at OpenCV's 50), the rotation is kept; none moved more than `MOVING`.
+    assert result.status.count(Status.ROTATION_ONLY) > 20 and result.n_lost == 0 and not result.unmeasured.any()
     errors = relative_errors(result.poses, sequence.poses)
     assert errors["rot_mean"] < 1.0  # deg, against 2.1 deg of ground-truth rotation per frame
     metrics = baseline.evaluate(result, sequence)
@@ -163,3 +164,61 @@ def test_longest_run():
     assert baseline.longest_run(np.array([0, 1, 1, 0, 1, 1, 1, 0], bool)) == 3
     assert baseline.longest_run(np.zeros(4, bool)) == 0
     assert baseline.longest_run(np.ones(4, bool)) == 4
+
+
+def highway_pair(depths: tuple[float, float], forward: float = 1.5) -> tuple[baseline.Features, baseline.Features,
+                                                                              np.ndarray]:
+    """Features of 400 points `depths` m ahead seen before and after a 1.5 m step (0.2 deg yaw), KITTI's camera."""
+    rng = np.random.default_rng(0)
+    K = np.array([[718.9, 0.0, 607.2], [0.0, 718.9, 185.2], [0.0, 0.0, 1.0]])
+    z = rng.uniform(*depths, 400)
+    pixels = rng.uniform([0, 0], [1241, 376], (400, 2))
+    X = np.c_[(pixels - K[:2, 2]) / K[0, 0], np.ones(400)] * z[:, None]
+    yaw = np.deg2rad(0.2)
+    R = np.array([[np.cos(yaw), 0, np.sin(yaw)], [0, 1, 0], [-np.sin(yaw), 0, np.cos(yaw)]])
+    Xb = (X - [0.0, 0.0, forward]) @ R  # camera b: moved `forward` along z, then turned
+    project = lambda P: (P[:, :2] / P[:, 2:] * K[0, 0] + K[:2, 2] + rng.normal(0, 0.1, (len(P), 2)))  # noqa: E731
+    descriptors = rng.integers(0, 256, (400, 32), dtype=np.uint8)
+    a = baseline.Features(project(X).astype(np.float32), descriptors)
+    b = baseline.Features(project(Xb).astype(np.float32), descriptors)
+    return a, b, K
+
+
+def test_distant_points_give_a_translation_direction():
+    """Highway footage: every point lies beyond OpenCV's 50 baselines; most within 200, they fix the direction."""
+    a, b, K = highway_pair((80.0, 400.0))
+    opencv = baseline.estimate_motion(a, b, K, BaselineConfig(max_depth=50.0))
+    assert opencv.status is Status.ROTATION_ONLY
+    motion = baseline.estimate_motion(a, b, K, BaselineConfig())
+    assert motion.status is Status.OK
+    assert np.degrees(np.arccos(-motion.t[2])) < 5.0  # x_b = R x_a + t: t points backwards along z
+
+
+def test_rotation_only_while_moving_keeps_the_last_direction_and_counts_as_lost(tmp_path):
+    steps = np.array([0.0, 1.2, 1.2, 1.2, 0.01])
+    status = [Status.FIRST, Status.OK, Status.ROTATION_ONLY, Status.ROTATION_ONLY, Status.ROTATION_ONLY]
+    result = baseline.BaselineResult("s", "kitti", np.zeros((5, 4, 4)), np.arange(5.0), status, steps,
+                                     np.zeros(5, int), np.zeros(5, int), 1.0, BaselineConfig(lost_fraction=0.4))
+    assert result.unmeasured.tolist() == [False, False, True, True, False]  # the last one barely moved
+    assert result.n_lost == 0 and result.lost_fraction == 0.5 and result.lost_track
+    good = baseline.PairMotion(Status.OK, np.eye(3), np.array([0.0, 0.0, -1.0]))
+    turn = baseline.PairMotion(Status.ROTATION_ONLY, np.eye(3), np.zeros(3))
+    step = baseline.step_of(turn, good, "identity", 1.2)
+    np.testing.assert_allclose(step[:3, 3], [0.0, 0.0, 1.2])  # the last direction at the ground-truth length
+    np.testing.assert_allclose(baseline.step_of(turn, None, "identity", 1.2)[:3, 3], 0.0)
+
+
+def test_out_never_overwrites_the_dataset_or_foreign_files(kitti_short, tmp_path):
+    root, _ = kitti_short
+    gt = root / "poses" / "06.txt"
+    before = gt.read_bytes()
+    args = ["--dataset", "kitti", "--root", str(root), "--sequences", "06", "--camera", "image_0"]
+    with pytest.raises(ConfigError, match=r"poses: --out lies inside the dataset --root"):
+        baseline.main([*args, "--out", str(root / "poses")])
+    assert gt.read_bytes() == before
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "06.txt").write_text("my notes\n")
+    with pytest.raises(ConfigError, match=r"mine/06.txt: exists and was not written by dvo baseline"):
+        baseline.main([*args, "--out", str(foreign)])
+    assert (foreign / "06.txt").read_text() == "my notes\n" and not (foreign / "06.json").exists()
