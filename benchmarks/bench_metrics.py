@@ -1,10 +1,9 @@
 """Metric speed on the real trajectories: KITTI drift on 00, TUM association + ATE and RPE on fr2/desk.
 
-In-process medians after a warm-up, files already read, with one intra-op thread: the tensors are
-small (thousands of 4x4 matrices), and on a shared machine whose cores are busy OpenMP threads mostly
-wait for each other (on the 2 shared cores here: 5 ms with one thread, over 300 ms with two). The time
-with the default thread count is kept in `extra`. Targets (../shared/specs/METRICS.md): the C++
-devkit takes about 0.03 s on KITTI 00; well under 0.1 s for KITTI and 0.2 s for TUM association + ATE.
+In-process medians after a warm-up, files already read, of the numpy core (`dvo.core`) that both
+`dvo evaluate` and the training metrics run. Targets (../shared/specs/METRICS.md): the C++ devkit takes
+about 0.03 s on KITTI 00; well under 0.1 s for KITTI and 0.2 s for TUM association + ATE. The whole
+`dvo evaluate` process is measured against evo in `bench_evaluate`.
 """
 
 from __future__ import annotations
@@ -12,13 +11,12 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-import torch
-
 from benchmarks.common import Result, median_time
-from dvo.metrics.ate import ate_errors
-from dvo.metrics.kitti import segment_errors, summarise
-from dvo.metrics.tum import rpe_errors
-from dvo.trajectory import associate, read_kitti, read_tum
+from dvo.core.association import associate
+from dvo.core.ate import ate_errors
+from dvo.core.kitti import segment_errors, summarise
+from dvo.core.trajectory import read_kitti, read_tum
+from dvo.core.tum import rpe_errors
 
 TRAJECTORIES = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "trajectories"
 
@@ -55,16 +53,16 @@ def run() -> list[Result]:
             "line checks",
             lambda: read_tum(estimates / "fr2_desk_ORB.txt"),
         ),
+        (
+            "read TUM file, fr2/desk ground truth (20,957 poses)",
+            "line checks, one repeated stamp",
+            lambda: _quietly(read_tum, estimates / "fr2_desk_groundtruth.txt"),
+        ),
     ]
-    threads = torch.get_num_threads()
-    results = []
-    for name, note, fn in cases:
-        default = median_time(fn, repeats=3)
-        torch.set_num_threads(1)
-        try:
-            single = median_time(fn)
-        finally:
-            torch.set_num_threads(threads)
-        extra = {"default_threads": threads, "default_threads_s": default}
-        results.append(Result("metrics", name, single, "s", f"1 thread; {note}", extra))
-    return results
+    return [Result("metrics", name, median_time(fn), "s", f"numpy; {note}") for name, note, fn in cases]
+
+
+def _quietly(fn, *args):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return fn(*args)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dvo.core.poses import rotation_angle
+from dvo.core.poses import inverse, rotation_angle
 from dvo.core.stats import average
 
 LENGTHS = (100.0, 200.0, 300.0, 400.0, 500.0, 600.0, 700.0, 800.0)  # m
@@ -101,10 +101,10 @@ def segment_errors(
     found = last < len(gt)
     first, last, L = first[found], last[found], np.broadcast_to(L32.astype(np.float64), found.shape)[found]
     # The devkit inverts with a general matrix inverse: on stored (not exactly orthonormal) rotations
-    # the rigid inverse [R^T, -R^T t] gives visibly different r_err, so use linalg.inv as it does.
-    delta_gt = np.linalg.inv(gt[first]) @ gt[last]
-    delta_est = np.linalg.inv(est[first]) @ est[last]
-    E = np.linalg.inv(delta_est) @ delta_gt  # step 5
+    # the rigid inverse [R^T, -R^T t] gives visibly different r_err, so invert exactly as it does.
+    delta_gt = inverse(gt[first]) @ gt[last]
+    delta_est = inverse(est[first]) @ est[last]
+    E = inverse(delta_est) @ delta_gt  # step 5
     return Segments(
         t_err=np.linalg.norm(E[:, :3, 3], axis=-1) / L,
         # The devkit sums the diagonal of E in float32; near zero angle arccos magnifies that rounding

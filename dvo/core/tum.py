@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dvo.core.poses import rotation_angle
+from dvo.core.poses import inverse, rotation_angle
 from dvo.core.stats import average, rmse
 
 RPE_DELTA = 1.0  # s, the seed paper's TUM tables (translational RPE in m/s)
@@ -90,9 +90,9 @@ def rpe_errors(
     i, j, gi, gj = i[near], j[near], gi[near], gj[near]
     # The tool's `ominus(scale(ominus(P_j, P_i), s), ominus(Q_j, Q_i))`, ominus(a, b) = inv(a) @ b:
     # E = inv(inv(P_j) P_i with scaled translation) @ inv(Q_j) Q_i = P_rel @ inv(Q_rel).
-    back = np.linalg.inv(P[j]) @ P[i]
+    back = inverse(P[j]) @ P[i]
     back[:, :3, 3] *= scale
-    E = np.linalg.inv(back) @ (np.linalg.inv(Q[gj]) @ Q[gi])
+    E = inverse(back) @ (inverse(Q[gj]) @ Q[gi])
     return RpeErrors(
         trans=np.linalg.norm(E[:, :3, 3], axis=-1),
         rot=rotation_angle(E),
