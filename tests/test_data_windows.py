@@ -81,6 +81,8 @@ def test_synthetic_and_mixed(tmp_path):
     counts = Counter(next(iter(mixed.train_dataloader()))["dataset"])
     assert counts["kitti"] + counts["tum"] == 400 and 0.65 < counts["kitti"] / 400 < 0.85
     assert [r.dataset for r in mixed.sequences("test")] == ["kitti", "tum"]
+    # one contract: the evaluation window follows seq_len, `dvo predict` reads the test split
+    assert mixed.seq_len == 3 and [b["dataset"][0] for b in mixed.predict_dataloader()] == ["kitti", "tum"]
     with pytest.raises(ConfigError, match=r"component a: \['seq_len'\] are shared settings"):
         MixedDataModule({"a": {"kind": "synthetic", "seq_len": 5}}, image_size=[16, 32])
 

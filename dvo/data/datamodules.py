@@ -23,7 +23,6 @@ decodes the PNGs every time.
 from __future__ import annotations
 
 import dataclasses
-
 import os
 import shutil
 from collections.abc import Callable
@@ -32,9 +31,8 @@ from typing import Any
 
 import lightning as L
 import torch
-from torch.utils.data import ConcatDataset, DataLoader, Dataset
-
 from jsonargparse.typing import NonNegativeInt, PositiveInt
+from torch.utils.data import ConcatDataset, DataLoader, Dataset
 
 from dvo.data import kitti, tum
 from dvo.data.cache import FrameCache
@@ -92,7 +90,32 @@ def sequence_loader(readers: list[SequenceReader], num_workers: int) -> DataLoad
     return DataLoader(dataset, batch_size=1, sampler=EpochSampler(len(dataset), shuffle=False), num_workers=num_workers)
 
 
-class VODataModule(L.LightningDataModule):
+class SequenceDataModule(L.LightningDataModule):
+    """The contract of every VO DataModule (`VODataModule`, `MixedDataModule`): `seq_len` (training window,
+    also the evaluation window by default), `sequences(split)` and `train_dataloader()` from the subclass;
+    whole-sequence `val_dataloader`, `test_dataloader` and `predict_dataloader` (the test split) from here."""
+
+    seq_len: int
+    num_workers: int
+
+    def sequences(self, split: str) -> list[SequenceReader]:
+        """The readers of every sequence of `split` ("train", "val" or "test")."""
+        raise NotImplementedError
+
+    def _sequence_loader(self, split: str) -> DataLoader:
+        return sequence_loader(self.sequences(split), self.num_workers)
+
+    def val_dataloader(self) -> DataLoader:
+        return self._sequence_loader("val")
+
+    def test_dataloader(self) -> DataLoader:
+        return self._sequence_loader("test")
+
+    def predict_dataloader(self) -> DataLoader:
+        return self._sequence_loader("test")
+
+
+class VODataModule(SequenceDataModule):
     """Shared machinery of the VO DataModules; subclasses say how to read one sequence.
 
     Args:
@@ -108,7 +131,8 @@ class VODataModule(L.LightningDataModule):
 
     def __init__(self, train_sequences: list[str], val_sequences: list[str], test_sequences: list[str],
                  image_size: list[int], seq_len: int = 11, stride: int = 1, skips: list[int] | None = None,
-                 batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0, cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
+                 batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
+                 cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
         super().__init__()
         if image_size and (len(image_size) != 2 or min(image_size) < 1):
             raise ConfigError(f"image_size must be [H, W] with positive sizes, got {image_size}")
@@ -151,17 +175,6 @@ class VODataModule(L.LightningDataModule):
         return ResumableDataLoader(dataset, EpochSampler(len(dataset), seed=_run_seed()), batch_size=self.batch_size,
                                    num_workers=self.num_workers, persistent_workers=self.num_workers > 0)
 
-    def _sequence_loader(self, split: str) -> DataLoader:
-        return sequence_loader(self.sequences(split), self.num_workers)
-
-    def val_dataloader(self) -> DataLoader:
-        return self._sequence_loader("val")
-
-    def test_dataloader(self) -> DataLoader:
-        return self._sequence_loader("test")
-
-    def predict_dataloader(self) -> DataLoader:
-        return self._sequence_loader("test")
 
 
 class KittiDataModule(VODataModule):
@@ -267,7 +280,8 @@ class SyntheticDataModule(VODataModule):
         size = list(SYNTH_IMAGE_SIZE if image_size is None else image_size)
         test_seed = seed + 1 if test_seed is None else test_seed
         if test_count and test_seed == seed:
-            raise ConfigError(f"test_seed must differ from seed ({seed}): the test set would repeat the training streets")
+            raise ConfigError(f"test_seed must differ from seed ({seed}): the test set would repeat the training "
+                              "streets")
         names = synthetic_names(layout, sequences)
         held = names[len(names) - val_count :] if val_count else []
         test = [f"{TEST_PREFIX}{name}" for name in synthetic_names(layout, test_count)] if test_count else held
@@ -314,7 +328,7 @@ VO_DATAMODULES: dict[str, type[VODataModule]] = {
 SHARED_ARGS = ("image_size", "seq_len", "stride", "skips", "batch_size", "num_workers", "cache_dir")
 
 
-class MixedDataModule(L.LightningDataModule):
+class MixedDataModule(SequenceDataModule):
     """Several VO datasets in one: training windows drawn by per-dataset weights, whole-sequence
     validation/test over all of them. Each sample keeps its `dataset` (so the loss picks its k).
 
@@ -360,7 +374,7 @@ class MixedDataModule(L.LightningDataModule):
             if clash:
                 raise ConfigError(f"component {name}: {clash} are shared settings of MixedDataModule")
             self.components[name] = VO_DATAMODULES[kind](**spec, **shared)
-        self.epoch_size, self.seed = epoch_size, seed
+        self.epoch_size, self.seed, self.seq_len = epoch_size, seed, seq_len
         self.batch_size, self.num_workers = batch_size, num_workers
 
     def prepare_data(self) -> None:
@@ -384,15 +398,6 @@ class MixedDataModule(L.LightningDataModule):
                                num_samples=self.epoch_size or len(per_window), seed=self.seed)
         return ResumableDataLoader(ConcatDataset(parts), sampler, batch_size=self.batch_size,
                                    num_workers=self.num_workers, persistent_workers=self.num_workers > 0)
-
-    def _sequence_loader(self, split: str) -> DataLoader:
-        return sequence_loader(self.sequences(split), self.num_workers)
-
-    def val_dataloader(self) -> DataLoader:
-        return self._sequence_loader("val")
-
-    def test_dataloader(self) -> DataLoader:
-        return self._sequence_loader("test")
 
 
 class ChairsDataModule(L.LightningDataModule):
