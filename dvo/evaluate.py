@@ -380,10 +380,10 @@ def main(argv: list[str]) -> int:
     if args.format == "kitti":
         for note in _drift_notes(result, directory):
             print(note)
-        pooled = result["pooled"]
-        for table in (_motion_table(result), _drift_table(pooled["per_length"], "length", "length [m]"),
-                      _drift_table(pooled["per_speed"], "speed", "speed [m/s]")):
-            print(f"\n{table}")
+        print(f"\n{_motion_table(result)}")
+        for key, header in (("length", "length [m]"), ("speed", "speed [m/s]")):
+            if rows := result["pooled"][f"per_{key}"]:  # none under 100 m: the note says why
+                print(f"\n{_drift_table(rows, key, header)}")
     if args.json:
         out = {"format": args.format, "align": align.value, "ate_alignment": ate_alignment(align).value}
         out |= result if directory else result["sequences"][SINGLE]

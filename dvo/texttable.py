@@ -11,7 +11,7 @@ def render(title: str, columns: list[str], rows: list[list[str]]) -> str:
         columns: the C column headers.
         rows: each of C cells.
     """
-    widths = [max(len(header), *(len(row[i]) for row in rows)) for i, header in enumerate(columns)]
+    widths = [max([len(header), *(len(row[i]) for row in rows)]) for i, header in enumerate(columns)]
 
     def line(cells: list[str]) -> str:
         padded = [c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths, strict=True))]

@@ -192,10 +192,15 @@ def test_an_estimate_of_two_poses_cannot_be_aligned(files, tmp_path, capsys):
 
 
 def test_a_path_under_100_m_says_why_it_has_no_drift(shared_data, files, tmp_path, capsys):
-    """The real 51 poses of KITTI 06 (about 40 m) beside the whole of 00, in the directory form."""
+    """The real 51 poses of KITTI 06 (60 m) alone, and beside the whole of 00 in the directory form."""
     short = shared_data / "kitti" / "dataset" / "poses" / "06.txt"
     positions = read_kitti(short).positions.numpy()
     length = float(np.linalg.norm(np.diff(positions, axis=0), axis=1).sum())
+    reason = f"t_rel/r_rel need a ground-truth path longer than 100 m; this one is {length:.1f} m"
+    alone = tmp_path / "alone.json"
+    assert main(["evaluate", "--gt", str(short), "--est", str(short), "--format", "kitti", "--json", str(alone)]) == 0
+    assert f"note: {reason}" in capsys.readouterr().out
+    assert json.loads(alone.read_text())["t_rel"] is None and json.loads(alone.read_text())["drift_reason"] == reason
     gt_dir, est_dir = tmp_path / "gt", tmp_path / "est"
     for folder in (gt_dir, est_dir):
         folder.mkdir()
@@ -205,7 +210,6 @@ def test_a_path_under_100_m_says_why_it_has_no_drift(shared_data, files, tmp_pat
     out = tmp_path / "out.json"
     assert main(["evaluate", "--gt-dir", str(gt_dir), "--est-dir", str(est_dir), "--format", "kitti",
                  "--json", str(out)]) == 0
-    reason = f"t_rel/r_rel need a ground-truth path longer than 100 m; this one is {length:.1f} m"
     assert f"note: 06: {reason}" in capsys.readouterr().out
     result = json.loads(out.read_text())
     short_result = result["sequences"]["06"]
