@@ -37,3 +37,15 @@ def test_sweep_callbacks_log_their_tables_into_the_run_metrics(tiny_fit_args):
     # softmax of cosine similarities is nearly uniform between similar hidden states, so after 3 steps only
     # the channel attention is sure to leave a trace in float32 metrics.
     assert any(row[f"val_ablation/no_spatial/{m}"] != row[f"val_ablation/full/{m}"] for m in METRICS)
+
+
+def test_progress_bar_title_of_step_and_epoch_limited_fits():
+    from types import SimpleNamespace
+
+    from dvo.lit.callbacks import StepProgressBar
+
+    bar = StepProgressBar()
+    bar._trainer = SimpleNamespace(max_epochs=-1, max_steps=1500)
+    assert bar._get_train_description(1).strip() == "Epoch 1 of max_steps 1500"
+    bar._trainer = SimpleNamespace(max_epochs=10, max_steps=-1)
+    assert bar._get_train_description(3).strip() == "Epoch 3/9"

@@ -20,6 +20,7 @@ from typing import Any
 
 import lightning as L
 import torch
+from lightning.pytorch.callbacks import RichProgressBar
 from lightning.pytorch.loggers import WandbLogger
 from lightning.pytorch.trainer.states import TrainerFn
 
@@ -96,6 +97,19 @@ class LastCheckpoint(L.Callback):
 
     def on_exception(self, trainer: L.Trainer, pl_module: L.LightningModule, exception: BaseException) -> None:
         self._stop_deferring()
+
+
+class StepProgressBar(RichProgressBar):
+    """Lightning's rich progress bar, whose title reads "Epoch 1/-2" when training is limited by steps
+    (`max_epochs` -1): this one says "Epoch 1 of max_steps 1500" then, and "Epoch 1/9" otherwise."""
+
+    def _get_train_description(self, current_epoch: int) -> str:
+        max_epochs, max_steps = self.trainer.max_epochs, self.trainer.max_steps
+        if max_epochs is not None and max_epochs >= 0:
+            description = f"Epoch {current_epoch}/{max_epochs - 1}"
+        else:
+            description = f"Epoch {current_epoch}" + (f" of max_steps {max_steps}" if max_steps > 0 else "")
+        return f"{description:{len(self.validation_description)}}"
 
 
 # The learning criterion of `time_to_accuracy`: both per-frame correlations on the validation sequences.
