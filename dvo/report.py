@@ -14,7 +14,9 @@ Written to `--out` (Markdown tables in `report.md`, each also as CSV):
 * `sweep-<name>.csv` for each sweep: rows = cells (grid values), columns = sequences + Avg of the main
   metric (t_rel or RPE): the ablation and sequence-length tables;
 * `seeds-<name>.csv` for each sweep with a `seed` (or `seed_everything`) grid column: the cells grouped
-  over seeds, mean and sample standard deviation of each Avg (t_rel, r_rel, RPE, speed correlation);
+  over seeds, mean and sample standard deviation of each Avg (t_rel, r_rel, RPE, speed and yaw correlation)
+  and of the memory occupancy and attention entropy, over the cells that learned (Avg speed correlation >=
+  0.8; `learned` counts them);
 * `speed.csv`, `yaw.csv`: diagnostics, not metrics of the paper: per sequence, the Pearson correlation of
   the estimated and the true translation length, and yaw rate, of each frame step
   (`dvo.metrics.motion`). Near 0 means the network predicts a typical motion and ignores the images,
@@ -62,7 +64,9 @@ AVG = "Avg"
 SUMMARY_FILE = "summary.csv"  # written by `dvo sweep`
 MAIN_METRIC = {"kitti": "t_rel", "tum": "rpe_trans"}
 SEED_COLUMNS = ("seed", "seed_everything")  # grid columns that name a seed: cells are averaged over them
-SEED_METRICS = ("t_rel", "r_rel", "rpe_trans", "speed_corr", "yaw_corr")
+SEED_METRICS = ("t_rel", "r_rel", "rpe_trans", "speed_corr", "yaw_corr")  # per sequence, averaged
+SEED_SCALARS = ("memory_occupancy", "attention_entropy", "attention_entropy_uniform")  # one value per run
+LEARNED_CORR = 0.8  # a cell whose Avg speed correlation is lower did not learn: left out of the seed means
 PLANE = {"kitti": "xz", "tum": "xy"}
 COLOURS = plots.plt.get_cmap("tab10").colors
 
@@ -251,8 +255,17 @@ def seed_of(method: Method) -> str | None:
     return next((method.grid[c] for c in SEED_COLUMNS if c in method.grid), None)
 
 
+def learned(method: Method) -> bool | None:
+    """Whether the cell's network reads motion: its Avg speed correlation >= `LEARNED_CORR` (None without one)."""
+    corr = average(method, "speed_corr", sequences_of([method], "speed_corr"))
+    return corr >= LEARNED_CORR if isinstance(corr, float) else None
+
+
 def seed_tables(methods: list[Method]) -> list[Table]:
-    """Per sweep with a seed column: cells grouped by their other grid values, mean and std of each Avg."""
+    """Per sweep with a seed column: cells grouped by their other grid values, mean and std of each Avg over
+    the cells that learned (`learned`; all cells when none has a speed correlation), and of the scalars
+    `SEED_SCALARS`. `learned` counts them ("2/3"); a group where none learned gets the means of all its cells
+    and `learned` "0/3"."""
     tables = []
     for sweep in dict.fromkeys(m.sweep for m in methods if m.sweep and seed_of(m) is not None):
         groups: dict[tuple, list[Method]] = {}
@@ -261,17 +274,28 @@ def seed_tables(methods: list[Method]) -> list[Table]:
                 groups.setdefault(tuple((k, v) for k, v in m.grid.items() if k not in SEED_COLUMNS), []).append(m)
         rows = []
         for key, cells in groups.items():
+            verdicts = [learned(m) for m in cells]
             row: dict[str, Any] = {**dict(key), "seeds": len(cells)}
+            if any(v is not None for v in verdicts):
+                row["learned"] = f"{sum(v is True for v in verdicts)}/{len(cells)}"
+            counted = [m for m, v in zip(cells, verdicts, strict=True) if v] or cells
             for metric in SEED_METRICS:
-                sequences = sequences_of(cells, metric)
-                if not sequences:
-                    continue
-                values = [v for m in cells if isinstance(v := average(m, metric, sequences), float)]
-                row[f"{metric} mean"] = statistics.fmean(values) if values else MISSING
-                row[f"{metric} std"] = statistics.stdev(values) if len(values) > 1 else MISSING
+                sequences = sequences_of(counted, metric)
+                if sequences:
+                    _mean_std(row, metric, [average(m, metric, sequences) for m in counted])
+            for metric in SEED_SCALARS:
+                if any(metric in m.values for m in counted):
+                    _mean_std(row, metric, [m.values.get(metric, math.nan) for m in counted])
             rows.append(row)
         tables.append(Table(f"seeds-{sweep}", f"Sweep {sweep} over seeds: mean and std of the Avg", rows))
     return tables
+
+
+def _mean_std(row: dict[str, Any], metric: str, values: list[Any]) -> None:
+    """`row[metric mean]`, `row[metric std]` over the finite floats of `values` (`-` where too few)."""
+    numbers = [v for v in values if isinstance(v, float) and not math.isnan(v)]
+    row[f"{metric} mean"] = statistics.fmean(numbers) if numbers else MISSING
+    row[f"{metric} std"] = statistics.stdev(numbers) if len(numbers) > 1 else MISSING
 
 
 def add_motion_correlation(method: Method, readers: list[SequenceReader]) -> None:

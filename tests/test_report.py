@@ -139,3 +139,17 @@ def test_runs_on_kitti_and_tum_layouts_in_one_report(tiny_synthetic: dict[str, s
     assert (folder / "trajectory-rgbd_dataset_synth_02.png").is_file() and (folder / "trajectory-02.png").is_file()
     predicted = tum.parent / "tum-mode=full" / "predictions" / "rgbd_dataset_synth_02.txt"
     assert len([line for line in predicted.read_text().splitlines() if not line.startswith("#")]) == 60
+
+
+def test_seed_tables_leave_out_cells_that_did_not_learn() -> None:
+    def cell(seed: str, t_rel: float, speed: float) -> Method:
+        values = {"t_rel/20": t_rel, "speed_corr/20": speed, "memory_occupancy": 0.5, "attention_entropy": 1.0}
+        return Method(f"full-seed{seed}", values, None, Path("."), sweep="ablation", grid={"": "full", "seed": seed})
+
+    (table,) = seed_tables([cell("0", 10.0, 0.9), cell("1", 12.0, 0.85), cell("2", 60.0, 0.1)])
+    (row,) = table.rows
+    assert row["learned"] == "2/3" and row["seeds"] == 3
+    assert row["t_rel mean"] == pytest.approx(11.0) and row["speed_corr mean"] == pytest.approx(0.875)
+    assert row["memory_occupancy mean"] == pytest.approx(0.5) and row["attention_entropy std"] == 0.0
+    (none,) = seed_tables([cell("0", 50.0, 0.1), cell("1", 70.0, 0.2)])[0].rows
+    assert none["learned"] == "0/2" and none["t_rel mean"] == pytest.approx(60.0)  # all cells, marked 0/2
