@@ -1,27 +1,35 @@
 #!/usr/bin/env bash
-# The synthetic benchmark of docs/results.md, end to end (see docs/results.md for the wall time on an idle 2-core
-# CPU; two cells train at a time, one thread each).
-# Every step resumes: run the script again after an interruption.
+# The evidence of docs/results.md, end to end: the paper's ablation, sequence-length and attention-temperature
+# comparisons on networks that read motion (the demo's staged recipe), tested on 6 unseen sequences of 500
+# frames, the classic baseline on the same sequences, and the tables. Wall time on an idle 2-core CPU: see
+# docs/results.md. Every step resumes: run the script again after an interruption (finished cells are skipped,
+# interrupted ones continue from their last.ckpt).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DVO=.venv/bin/dvo
-SYN=data/synthetic
-# 1. The ablation (4 modes; KITTI layout 3 seeds, TUM layout 1) and sequence-length (T = 5, 7, 9; KITTI
-#    layout 2 seeds, TUM layout 1; T = 11 is the ablation's full cells) sweeps, two cells at a time; then
-#    the learning-rate check (two tracking cells with a decaying rate).
-for sweep in bench_ablation bench_seq_len bench_ablation_tum bench_seq_len_tum bench_lr_decay; do
+# 1. Stage 0 (FlowNetS on rendered flow) and stage 1 (Tracking on random pairs): one run each, shared by
+#    every cell below.
+$DVO sweep conf/sweeps/evidence_flow.yaml --runs-dir runs
+$DVO sweep conf/sweeps/evidence_pairs.yaml --runs-dir runs
+# 2. Stage 2 sweeps from stage 1's weights, two cells at a time (one thread each).
+for sweep in evidence_ablation evidence_seq_len evidence_temperature; do
   $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs --jobs 2
 done
-# 2. The classic baseline on the same test sequences (the datasets the preset rendered) ...
-$DVO baseline --dataset kitti --root $SYN/kitti-car-22x200-64x192-seed0-tl0 --sequences 20 21 --patch-size 11 \
-  --out runs/baseline/synthetic
-$DVO baseline --dataset tum --root $SYN/tum-handheld-22x200-64x192-seed1-tl0.3 \
-  --sequences rgbd_dataset_synth_20 rgbd_dataset_synth_21 --patch-size 11 --out runs/baseline/synthetic
-# ... and on the real KITTI 06 and TUM fr1/rpy frames.
+# 3. The classic baseline on the same test sequences (the cells name them test-NN; a view of the rendered
+#    test set under those names) and on the real KITTI 06 and TUM fr1/rpy frames.
+TEST=data/synthetic/kitti-car-6x500-64x192-seed1-tl0
+VIEW=runs/baseline/evidence-test-set
+mkdir -p $VIEW/sequences $VIEW/poses
+for i in 00 01 02 03 04 05; do
+  ln -sfn "$PWD/$TEST/sequences/$i" $VIEW/sequences/test-$i
+  ln -sf "$PWD/$TEST/poses/$i.txt" $VIEW/poses/test-$i.txt
+done
+$DVO baseline --dataset kitti --root $VIEW --sequences test-00 test-01 test-02 test-03 test-04 test-05 \
+  --patch-size 11 --out runs/baseline/evidence
 $DVO baseline --dataset kitti --root ../shared/data/kitti/dataset --camera image_0 --sequences 06 \
   --out runs/baseline/real-kitti
 $DVO baseline --dataset tum --root ../shared/data/tum --sequences rgbd_dataset_freiburg1_rpy \
   --out runs/baseline/real-tum
-# 3. The tables and plots.
-$DVO report runs/bench_ablation runs/bench_seq_len runs/bench_ablation_tum runs/bench_seq_len_tum runs/bench_lr_decay \
-  --baseline runs/baseline/synthetic --plot-seed 0 --out docs/results
+# 4. The tables and plots.
+$DVO report runs/evidence_ablation runs/evidence_seq_len runs/evidence_temperature \
+  --baseline runs/baseline/evidence --plot-seed 0 --out docs/results
