@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import os
+import pickle
 import tempfile
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,19 +39,66 @@ class CheckpointError(ConfigError):
     """A checkpoint file given as an option is missing or unreadable."""
 
 
+ZIP_MAGIC = b"PK\x03\x04"  # the start of a file `torch.save` writes (a zip archive)
+PICKLE_MAGIC = b"\x80"  # the start of a pickle (protocol 2 and later), as the legacy `torch.save` format
+RUN_CHECKPOINT_KEYS = ("state_dict", "global_step", "pytorch-lightning_version")  # of every `dvo fit` checkpoint
+
+
+def _damage(path: Path, head: bytes) -> str | None:
+    """Why `path`, starting with `head`, cannot be a complete `torch.save` file, judged without loading it."""
+    size = path.stat().st_size
+    if size == 0:
+        return "empty file (0 bytes)"
+    if head == ZIP_MAGIC and not zipfile.is_zipfile(path):
+        return f"truncated ({size} bytes; the end of its zip archive is missing)"
+    return None
+
+
+def _reason(err: Exception, head: bytes) -> str:
+    """What a failed `torch.load` of a file starting with `head` says, in a few words on one line."""
+    if not head.startswith((ZIP_MAGIC, PICKLE_MAGIC)):
+        return "not a PyTorch file (neither a zip archive nor a pickle)"
+    if isinstance(err, pickle.UnpicklingError):
+        return "it holds Python objects besides tensors, which weights-only loading refuses (it could run code)"
+    first = str(err).strip().split(". ")[0].splitlines()
+    return f"damaged ({first[0] if first else type(err).__name__})"
+
+
+def _torch_load(path: Path, what: str) -> Any:
+    """`torch.load(path, weights_only=True)` (no code is executed); errors start with `<path>: <what>: `."""
+    if not path.is_file():
+        raise CheckpointError(f"{path}: checkpoint file not found")
+    with path.open("rb") as f:
+        head = f.read(len(ZIP_MAGIC))
+    if problem := _damage(path, head):
+        raise CheckpointError(f"{path}: {what}: {problem}")
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:  # torch raises several types for corrupt or pickled-code files
+        raise CheckpointError(f"{path}: {what}: {_reason(err, head)}") from err
+
+
 def load_foreign_checkpoint(path: str | Path) -> dict[str, Any]:
     """Load a checkpoint file of unknown origin with `weights_only=True` (no code is executed).
 
     Raises:
-        CheckpointError: the file is missing or is not a tensors-only checkpoint.
+        CheckpointError: the file is missing, empty, truncated, or not a tensors-only checkpoint.
+    """
+    return _torch_load(Path(path), "not a readable weights-only checkpoint")
+
+
+def load_run_checkpoint(path: str | Path) -> dict[str, Any]:
+    """Load a checkpoint of `dvo fit` (a Lightning checkpoint) with `weights_only=True`.
+
+    Raises:
+        CheckpointError: the file is missing, empty, truncated, damaged, or not a Lightning checkpoint
+            (`RUN_CHECKPOINT_KEYS` missing); the message names the file and says which.
     """
     path = Path(path)
-    if not path.is_file():
-        raise CheckpointError(f"{path}: checkpoint file not found")
-    try:
-        return torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as err:  # torch raises several types for corrupt or pickled-code files
-        raise CheckpointError(f"{path}: not a readable weights-only checkpoint ({err})") from err
+    checkpoint = _torch_load(path, "not a dvo checkpoint")
+    if missing := [k for k in RUN_CHECKPOINT_KEYS if not isinstance(checkpoint, dict) or k not in checkpoint]:
+        raise CheckpointError(f"{path}: not a dvo checkpoint: no {', '.join(missing)} (`dvo fit` writes them)")
+    return checkpoint
 
 
 @dataclass

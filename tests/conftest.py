@@ -34,11 +34,11 @@ def tiny_synthetic(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
     return {**{k: str(v) for k, v in options.items()}, "cache_dir": str(root / "cache")}
 
 
-@pytest.fixture
-def tiny_fit_args(tiny_synthetic: dict[str, str], tmp_path: Path) -> list[str]:
-    """`dvo fit` options of a run that takes seconds: the demo preset on the tiny dataset, width 1/16."""
-    args = ["--config", str(DEMO_CONFIG), "--runs_dir", str(tmp_path / "runs"), "--wandb", "false"]
-    for key, value in tiny_synthetic.items():
+def fit_args(data: dict[str, str], runs_dir: Path) -> list[str]:
+    """`dvo fit` options of a run that takes seconds: the demo preset on the data options `data` (those of
+    `tiny_synthetic`), width 1/16, 6 steps, run directories in `runs_dir`."""
+    args = ["--config", str(DEMO_CONFIG), "--runs_dir", str(runs_dir), "--wandb", "false"]
+    for key, value in data.items():
         args += [f"--data.init_args.{key}", value.replace("'", "")]
     return [
         *args,
@@ -50,3 +50,9 @@ def tiny_fit_args(tiny_synthetic: dict[str, str], tmp_path: Path) -> list[str]:
         "--trainer.enable_progress_bar", "false",
         "--trainer.enable_model_summary", "false",
     ]
+
+
+@pytest.fixture
+def tiny_fit_args(tiny_synthetic: dict[str, str], tmp_path: Path) -> list[str]:
+    """`dvo fit` options of a run that takes seconds (`fit_args`), run directories under `tmp_path/runs`."""
+    return fit_args(tiny_synthetic, tmp_path / "runs")

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from dvo import checkpoint
-from dvo.checkpoint import CheckpointError, atomic_torch_save, load_foreign_checkpoint
+from dvo.checkpoint import CheckpointError, atomic_torch_save, load_foreign_checkpoint, load_run_checkpoint
 from dvo.lit.checkpoint_io import AtomicCheckpointIO
 
 
@@ -46,3 +46,25 @@ def test_foreign_checkpoints_load_weights_only(tmp_path):
         load_foreign_checkpoint(evil)
     with pytest.raises(CheckpointError, match="not found"):
         load_foreign_checkpoint(tmp_path / "missing.ckpt")
+
+
+def test_unreadable_checkpoints_are_named_with_what_is_wrong_on_one_line(tmp_path):
+    good = tmp_path / "good.ckpt"
+    torch.save({"state_dict": {"w": torch.zeros(4096)}, "global_step": 1, "pytorch-lightning_version": "2"}, good)
+    data = good.read_bytes()
+    cases = {
+        "scrambled": (data[:200] + bytes(len(data) - 400) + data[-200:], "not a dvo checkpoint: damaged ("),
+        "truncated": (data[: len(data) // 2], f"not a dvo checkpoint: truncated ({len(data) // 2} bytes;"),
+    }
+    for name, (content, message) in cases.items():
+        (tmp_path / name).write_bytes(content)
+        with pytest.raises(CheckpointError) as error:
+            load_run_checkpoint(tmp_path / name)
+        assert str(error.value).startswith(f"{tmp_path / name}: {message}") and "\n" not in str(error.value)
+    assert load_run_checkpoint(good)["global_step"] == 1
+    evil = tmp_path / "evil.pth.tar"
+    with evil.open("wb") as f:
+        pickle.dump({"state_dict": _Payload()}, f)
+    with pytest.raises(CheckpointError, match="holds Python objects besides tensors") as error:
+        load_foreign_checkpoint(evil)
+    assert "\n" not in str(error.value)

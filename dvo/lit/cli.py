@@ -24,20 +24,26 @@ from lightning.pytorch.callbacks import Callback, ModelCheckpoint
 from lightning.pytorch.cli import LightningArgumentParser, LightningCLI, SaveConfigCallback
 from lightning.pytorch.loggers import CSVLogger, Logger, WandbLogger
 
+from dvo.checkpoint import CheckpointError
 from dvo.errors import DataError
 from dvo.lit.callbacks import LastCheckpoint, ResultsCallback
 from dvo.lit.checkpoint_io import AtomicCheckpointIO
+from dvo.lit.resume import DATA_CONFIG_KEY, check_start, plain
 from dvo.lit.run import RunDir, run_name
 
 
 class RunConfigCallback(SaveConfigCallback):
-    """Writes the resolved configuration to `runs/<name>/config.yaml` (rank 0, before fit/test)."""
+    """Writes the resolved configuration to `runs/<name>/config.yaml` (rank 0, before fit/test), and the data
+    options into every checkpoint (`dvo.lit.resume.DATA_CONFIG_KEY`), so a resume can check them."""
 
     def setup(self, trainer: Trainer, pl_module: Any, stage: str) -> None:
         if trainer.is_global_zero:
             path = Path(trainer.default_root_dir) / self.config_filename
             path.parent.mkdir(parents=True, exist_ok=True)
             self.parser.save(self.config, path, skip_none=False, overwrite=True, multifile=False)
+
+    def on_save_checkpoint(self, trainer: Trainer, pl_module: Any, checkpoint: dict[str, Any]) -> None:
+        checkpoint[DATA_CONFIG_KEY] = plain(self.config.as_dict().get("data"))
 
 
 class DvoCLI(LightningCLI):
@@ -51,17 +57,47 @@ class DvoCLI(LightningCLI):
         parser.add_argument("--save_every_n_steps", type=int, default=200, help="last.ckpt interval in steps")
         parser.add_argument("--monitor", type=str, default="val/t_rel", help="metric of best.ckpt (lower is better)")
 
-    def before_instantiate_classes(self) -> None:
-        cfg = self.config[self.subcommand]
+    def parse_arguments(self, parser: LightningArgumentParser, args: Any) -> None:
+        """Parse, find the run directory, resolve `--ckpt_path last`, and check the checkpoint given before
+        LightningCLI reads its hyper-parameters (`dvo.lit.resume`)."""
+        super().parse_arguments(parser, args)
+        subcommand = self.config["subcommand"]
+        cfg = self.config[subcommand]
         files = [str(p) for p in (cfg.get("config") or [])]
         self.run = RunDir(Path(cfg.runs_dir) / (cfg.name or run_name(cfg.as_dict(), files)))
         if cfg.get("ckpt_path") == "last":
             if not self.run.last_checkpoint.is_file():
                 raise DataError(f"--ckpt_path last: {self.run.last_checkpoint} does not exist")
             cfg.ckpt_path = str(self.run.last_checkpoint)
+        if cfg.get("ckpt_path"):
+            self._check_start(Path(cfg.ckpt_path), explicit=True)
+
+    def before_instantiate_classes(self) -> None:
+        cfg = self.config[self.subcommand]
         if self.subcommand == "fit" and cfg.get("ckpt_path") is None and (latest := self.run.latest_checkpoint()):
+            try:
+                self._check_start(latest, explicit=False)
+            except CheckpointError as err:
+                raise CheckpointError(f"{err}; run {self.run.name} cannot resume from it. {self._fallback(latest)}") \
+                    from err
             cfg.ckpt_path = str(latest)
             print(f"dvo: resuming {self.run.name} from {latest}", file=sys.stderr)
+
+    def _check_start(self, path: Path, explicit: bool) -> None:
+        """`dvo.lit.resume.check_start` with this command's options: `dvo fit` compares the model and data
+        options, and needs steps left to train from a checkpoint given explicitly; the others compare the model's."""
+        subcommand = self.config["subcommand"]
+        cfg = self.config[subcommand]
+        fit = subcommand == "fit"
+        check_start(path, cfg.as_dict(), ("model", "data") if fit else ("model",),
+                    cfg.trainer.max_steps if fit and explicit else None)
+
+    def _fallback(self, broken: Path) -> str:
+        """What to do when the run's latest checkpoint `broken` is unreadable (it is left as it is)."""
+        advice = f"It is left as it is: move it away (e.g. to {broken.name}.broken), then "
+        if others := [p for p in self.run.checkpoint_files() if p != broken]:
+            return advice + f"resume from another checkpoint of the run: --ckpt_path {others[0]}"
+        return advice + "relaunch to train the run from the start"
 
     def _instantiate_trainer(self, config: dict[str, Any], callbacks: list[Callback]) -> Trainer:
         cfg = self.config[self.subcommand]

@@ -41,6 +41,10 @@ class RunDir:
         candidates = [p for p in (self.last_checkpoint, *self.root.glob("hpc_ckpt_*.ckpt")) if p.is_file()]
         return max(candidates, key=lambda p: p.stat().st_mtime, default=None)
 
+    def checkpoint_files(self) -> list[Path]:
+        """Every checkpoint of the run: `checkpoints/*.ckpt` (`last`, `best`) and the `hpc_ckpt_N.ckpt` files."""
+        return [*sorted(self.checkpoints.glob("*.ckpt")), *sorted(self.root.glob("hpc_ckpt_*.ckpt"))]
+
     @property
     def results(self) -> Path:
         return self.root / "results.json"
