@@ -59,11 +59,6 @@ class Trajectory:
         """(N, 3) camera centres in the world frame."""
         return self.poses[:, :3, 3]
 
-    def select(self, index: Array) -> Trajectory:
-        """The poses (and timestamps) at `index` ((M,) integer indices or an (N,) boolean mask)."""
-        stamps = None if self.timestamps is None else self.timestamps[index]
-        return Trajectory(self.poses[index], stamps)
-
     def as_numpy(self) -> Trajectory:
         """The same trajectory as float64 numpy arrays (CPU tensors are converted)."""
         stamps = None if self.timestamps is None else np.asarray(self.timestamps, dtype=np.float64)
