@@ -63,3 +63,46 @@ def test_prepare_cli(tmp_path, capsys):
     assert "built in" in out[0] and "up to date" in out[1]
     manifest = json.loads(next((tmp_path / "cache").glob("*.json")).read_text())
     assert manifest["key"]["size"] == [8, 12] and len(manifest["key"]["files"]) == 6
+
+
+def _prepare(tmp_path, capsys) -> str:
+    """`dvo data prepare` of the test KITTI sequence 00 at 8x12: its one output line."""
+    argv = ["prepare", "--dataset", "kitti", "--root", str(tmp_path / "kitti"), "--size", "8x12",
+            "--cache-dir", str(tmp_path / "cache")]
+    assert main(argv) == 0
+    (line,) = capsys.readouterr().out.splitlines()
+    return line
+
+
+def test_a_truncated_cache_is_rebuilt_and_the_reason_named(tmp_path, capsys):
+    write_kitti(tmp_path / "kitti")
+    assert "built in" in _prepare(tmp_path, capsys)
+    (data,) = (tmp_path / "cache").glob("*.npy")
+    good = data.read_bytes()
+    data.write_bytes(good[: len(good) // 2])  # a copy cut short, a full disk
+    sequence = kitti.read_sequence(tmp_path / "kitti", "00")
+    assert FrameCache(tmp_path / "cache").lookup(sequence, SIZE) is None  # never served to a reader
+    line = _prepare(tmp_path, capsys)
+    assert "built in" in line and f"{data} is {len(good) // 2} bytes, its manifest says {len(good)}" in line
+    assert data.read_bytes() == good
+
+
+def test_a_scrambled_cache_is_found_by_prepare_and_rebuilt(tmp_path, capsys):
+    write_kitti(tmp_path / "kitti")
+    _prepare(tmp_path, capsys)
+    (data,) = (tmp_path / "cache").glob("*.npy")
+    good = data.read_bytes()
+    data.write_bytes(good[:-64] + bytes(64))  # the same size, other frames
+    line = _prepare(tmp_path, capsys)
+    assert f"{data} differs from its manifest's SHA-256 (damaged)" in line
+    assert data.read_bytes() == good
+    assert "up to date, checksum verified" in _prepare(tmp_path, capsys)
+
+
+def test_a_cache_whose_header_is_damaged_is_a_clear_error_on_read(tmp_path):
+    write_kitti(tmp_path)
+    sequence = kitti.read_sequence(tmp_path, "00")
+    data = FrameCache(tmp_path / "cache").get(sequence, SIZE)
+    data.write_bytes(b"\x00" * 16 + data.read_bytes()[16:])
+    with pytest.raises(DataError, match=rf"^{data}: frame cache cannot be read \(.*\); `dvo data prepare` rebuilds"):
+        SequenceReader(sequence, SIZE, data).frame(0)

@@ -5,6 +5,12 @@ modification times, and the target size. A cache is used only when its manifest'
 current one, so changing a frame or the size rebuilds it. Writes are atomic: the data goes to a
 temporary file that `os.replace` renames (the data file name carries the key's hash), and the manifest
 is written the same way last, so an interrupted prepare never leaves a cache that looks valid.
+
+The manifest also records the data file's size and SHA-256. The size is checked every time a cache is
+looked up (one `stat`), so a truncated or overwritten data file is rebuilt instead of failing on read;
+the checksum, which reads the whole file (seconds for a KITTI sequence at full size), only by `dvo data
+prepare` (`problem(..., checksum=True)`), which rebuilds a scrambled cache and says why. Training does
+not pay for it: opening a cache stays one `stat` and a memory map (`benchmarks/bench_data.py`).
 """
 
 from __future__ import annotations
@@ -18,8 +24,9 @@ import numpy as np
 
 from dvo.data.sequence import Sequence, SequenceReader, decode_frame
 
-MANIFEST_VERSION = 1
+MANIFEST_VERSION = 2
 _HASH_CHARS = 16
+_CHUNK = 1 << 20
 
 
 def cache_key(sequence: Sequence, size: tuple[int, int]) -> dict:
@@ -35,6 +42,15 @@ def _digest(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:_HASH_CHARS]
 
 
+def file_sha256(path: Path) -> str:
+    """The SHA-256 of a file's bytes, in hex (as `sha256sum` prints it)."""
+    digest = hashlib.sha256()
+    with path.open("rb") as f:
+        while chunk := f.read(_CHUNK):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
 class FrameCache:
     """Frame caches under `directory`, keyed by source and size."""
 
@@ -48,18 +64,33 @@ class FrameCache:
     def manifest_path(self, sequence: Sequence, size: tuple[int, int]) -> Path:
         return self.directory / f"{self._stem(sequence, size)}.json"
 
-    def lookup(self, sequence: Sequence, size: tuple[int, int]) -> Path | None:
-        """The data file of a valid cache, or None when missing or stale."""
-        manifest = self.manifest_path(sequence, size)
+    def _check(self, sequence: Sequence, size: tuple[int, int], checksum: bool) -> tuple[Path, str | None]:
+        """The data file the current key names, and why the cache cannot be used (None when it can)."""
+        key = cache_key(sequence, size)
+        data = self.directory / f"{self._stem(sequence, size)}-{_digest(json.dumps(key))}.npy"
         try:
-            stored = json.loads(manifest.read_text())
+            stored = json.loads(self.manifest_path(sequence, size).read_text())
         except (OSError, ValueError):
-            return None
-        key = json.dumps(cache_key(sequence, size))
-        data = self.directory / stored.get("data", "")
-        if stored.get("key_hash") != _digest(key) or stored.get("key") != json.loads(key) or not data.is_file():
-            return None
-        return data
+            return data, "no cache yet"
+        if not isinstance(stored, dict) or stored.get("key") != key or stored.get("data") != data.name:
+            return data, "the frames or the size changed"
+        if not data.is_file():
+            return data, f"{data} is missing"
+        if (found := data.stat().st_size) != stored.get("bytes"):
+            return data, f"{data} is {found} bytes, its manifest says {stored.get('bytes')} (truncated or overwritten)"
+        if checksum and file_sha256(data) != stored.get("sha256"):
+            return data, f"{data} differs from its manifest's SHA-256 (damaged)"
+        return data, None
+
+    def problem(self, sequence: Sequence, size: tuple[int, int], checksum: bool = False) -> str | None:
+        """Why the cache cannot be used as it is (missing, stale, a data file of another size, or with
+        `checksum` one whose content changed), or None when it can."""
+        return self._check(sequence, size, checksum)[1]
+
+    def lookup(self, sequence: Sequence, size: tuple[int, int]) -> Path | None:
+        """The data file of a valid cache (key and data size checked), or None when missing, stale or truncated."""
+        data, problem = self._check(sequence, size, checksum=False)
+        return None if problem else data
 
     def build(self, sequence: Sequence, size: tuple[int, int]) -> Path:
         """Decode, resize and write every frame; returns the data file."""
@@ -76,20 +107,21 @@ class FrameCache:
                 frames[index] = decode_frame(sequence, index, size)
             frames.flush()
             del frames
+            record = {"data": data.name, "key": json.loads(key), "bytes": partial.stat().st_size,
+                      "sha256": file_sha256(partial)}
             os.replace(partial, data)
         finally:
             partial.unlink(missing_ok=True)
         for old in self.directory.glob(f"{stem}-*.npy"):
             if old != data:
                 old.unlink()
-        record = {"key_hash": _digest(key), "data": data.name, "key": json.loads(key)}
         partial_manifest = manifest.with_name(f"{manifest.name}.tmp-{os.getpid()}")
         partial_manifest.write_text(json.dumps(record))
         os.replace(partial_manifest, manifest)
         return data
 
     def get(self, sequence: Sequence, size: tuple[int, int]) -> Path:
-        """The data file, built first when missing or stale."""
+        """The data file, built first when missing, stale or truncated."""
         return self.lookup(sequence, size) or self.build(sequence, size)
 
     def reader(self, sequence: Sequence, size: tuple[int, int]) -> SequenceReader:

@@ -1,5 +1,8 @@
 """`dvo data prepare`: build the frame cache of a dataset's sequences (also done on first use).
 
+A cache that is up to date is verified against its manifest's checksum; one that is stale, truncated or
+damaged is rebuilt, and the line of the sequence says why (`dvo.data.cache`).
+
     dvo data prepare --dataset kitti --root data/kitti --size 384x1280 [--sequences 00 02] [--camera image_2]
     dvo data prepare --dataset tum --root data/tum --size 384x512 [--sequences rgbd_dataset_freiburg1_rpy]
 """
@@ -46,8 +49,10 @@ def main(argv: list[str]) -> int:
     for name in names:
         start = time.perf_counter()
         sequence = _read(args, name)
-        fresh = cache.lookup(sequence, args.size) is not None
-        data = cache.get(sequence, args.size)
-        state = "up to date" if fresh else f"built in {time.perf_counter() - start:.1f} s"
+        if problem := cache.problem(sequence, args.size, checksum=True):
+            data = cache.build(sequence, args.size)
+            state = f"built in {time.perf_counter() - start:.1f} s: {problem}"
+        else:
+            data, state = cache.get(sequence, args.size), "up to date, checksum verified"
         print(f"{args.dataset} {name}: {len(sequence)} frames at {args.size[0]}x{args.size[1]} -> {data} ({state})")
     return 0

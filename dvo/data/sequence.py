@@ -94,7 +94,12 @@ class SequenceReader:
 
     def _cache(self) -> np.ndarray:
         if self._cached is None:
-            frames = np.load(self.cache_file, mmap_mode="r")
+            try:
+                frames = np.load(self.cache_file, mmap_mode="r")
+            except (OSError, ValueError) as err:  # a header numpy cannot read, or data shorter than it says
+                reason = " ".join(str(err).split())
+                raise DataError(f"{self.cache_file}: frame cache cannot be read ({reason}); `dvo data prepare` "
+                                "rebuilds it") from err
             expected = (len(self.sequence), *self.size, 3)
             if frames.shape != expected or frames.dtype != np.uint8:
                 raise DataError(f"{self.cache_file}: frame cache holds {frames.dtype} {frames.shape}, "
