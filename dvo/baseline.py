@@ -44,6 +44,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from dvo.core.stretches import runs
 from dvo.data.images import parse_size
 from dvo.data.select import add_sequence_arguments, read
 from dvo.data.sequence import Sequence, SequenceReader
@@ -236,6 +237,7 @@ class BaselineResult:
             "lost_track": self.lost_track,
             "n_rotation_only": self.status.count(Status.ROTATION_ONLY),
             "n_unmeasured": int(self.unmeasured.sum()),
+            "unmeasured": self.unmeasured.tolist(),
             "seconds_per_frame": self.seconds_per_frame,
             "status_counts": {k: v for k, v in counts.items() if v},
             "status": [s.value for s in self.status],
@@ -247,9 +249,7 @@ class BaselineResult:
 
 def longest_run(mask: np.ndarray) -> int:
     """Length of the longest run of True in a (N,) bool array."""
-    padded = np.concatenate([[0], mask.astype(np.int8), [0]])
-    edges = np.flatnonzero(np.diff(padded))  # starts and ends of the runs, alternating
-    return int((edges[1::2] - edges[0::2]).max()) if len(edges) else 0
+    return max((last - first + 1 for first, last in runs(mask)), default=0)
 
 
 class FeatureExtractor:

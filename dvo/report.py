@@ -45,9 +45,11 @@ from pathlib import Path
 from typing import Any
 
 import lightning as L
+import numpy as np
 from matplotlib.figure import Figure
 
 from dvo import attention, plots
+from dvo.core.stretches import stretch_error, stretches
 from dvo.data.sequence import SequenceReader
 from dvo.errors import DataError
 from dvo.evaluate import POOLED_LABEL, evaluate_kitti_sequences
@@ -66,6 +68,7 @@ MAIN_METRIC = {"kitti": "t_rel", "tum": "rpe_trans"}
 SEED_COLUMNS = ("seed", "seed_everything")  # grid columns that name a seed: cells are averaged over them
 SEED_METRICS = ("t_rel", "r_rel", "rpe_trans", "speed_corr", "yaw_corr")  # per sequence, averaged
 SEED_SCALARS = ("memory_occupancy", "attention_entropy", "attention_entropy_uniform")  # one value per run
+MIN_STRETCH = 5  # frames: shorter lost runs of the baseline are not scored as stretches
 LEARNED_CORR = 0.8  # a cell whose Avg speed correlation is lower did not learn: left out of the seed means
 PLANE = {"kitti": "xz", "tum": "xy"}
 COLOURS = plots.plt.get_cmap("tab10").colors
@@ -81,6 +84,7 @@ class Method:
         run: its run directory (None for the baseline).
         trajectories: folder of its `<seq>.txt` predictions.
         lost: sequences where it lost track (printed `X`).
+        unmeasured: sequence -> (N,) bool, frames whose motion the baseline did not measure.
         sweep: name of the sweep it is a cell of, and its grid values.
     """
 
@@ -91,6 +95,7 @@ class Method:
     lost: set[str] = field(default_factory=set)
     sweep: str | None = None
     grid: dict[str, str] = field(default_factory=dict)
+    unmeasured: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 def run_values(run: RunDir) -> dict[str, float]:
@@ -124,17 +129,18 @@ def baseline_method(folder: Path, label: str) -> Method:
     records = sorted(folder.glob("*.json"))
     if not records:
         raise DataError(f"{folder}: no <seq>.json of `dvo baseline`")
-    values, lost = {}, set()
+    values, lost, unmeasured = {}, set(), {}
     for path in records:
         record = json.loads(path.read_text())
         name = record["sequence"]
+        unmeasured[name] = np.asarray(record.get("unmeasured", []), bool)
         for metric in ("t_rel", "r_rel", "rpe_trans", "rpe_rot", "ate"):
             value = record["metrics"].get(metric)
             if value is not None:
                 values[f"{metric}/{name}"] = float(value)
         if record["lost_track"]:
             lost.add(name)
-    return Method(label, values, None, folder, lost)
+    return Method(label, values, None, folder, lost, unmeasured=unmeasured)
 
 
 def collect(paths: list[Path]) -> list[Method]:
@@ -317,6 +323,41 @@ def motion_tables(methods: list[Method]) -> list[Table]:
     return [t for t in tables if t is not None]
 
 
+def stretch_tables(methods: list[Method], readers: list[SequenceReader]) -> list[Table]:
+    """`stretches`: per method, the errors over the baseline's lost stretches (`dvo.core.stretches`) of the
+    sequences it has, their mean, and on how many it beats the baseline; `stretch-errors`: every stretch."""
+    baseline = next((m for m in methods if m.unmeasured), None)
+    if baseline is None:
+        return []
+    rows, summary = [], []
+    found = {r.name: r for r in readers if r.name in baseline.unmeasured and r.poses is not None}
+    spans = {name: stretches(baseline.unmeasured[name], MIN_STRETCH) for name in found}
+    scores: dict[str, list[dict[str, float]]] = {}
+    for method in methods:
+        for name, reader in found.items():
+            if (estimate := read_estimate(method, reader)) is None or not spans[name]:
+                continue
+            gt = relative_to_first(Trajectory(reader.poses, reader.timestamps)).as_numpy().poses
+            for first, last in spans[name]:
+                error = stretch_error(estimate.as_numpy().poses, gt, first, last)
+                rows.append({"method": method.label, "sequence": name, "frames": f"{first}-{last}", **error})
+                scores.setdefault(method.label, []).append(error)
+    reference = [e["trans_pct"] for e in scores.get(baseline.label, [])]
+    for label, errors in scores.items():
+        row: dict[str, Any] = {"method": label, "stretches": len(errors),
+                               "trans_pct mean": statistics.fmean(e["trans_pct"] for e in errors),
+                               "rot_deg mean": statistics.fmean(e["rot_deg"] for e in errors)}
+        row["better than baseline"] = MISSING
+        if label != baseline.label and len(reference) == len(errors):
+            wins = sum(e["trans_pct"] < r for e, r in zip(errors, reference, strict=True))
+            row["better than baseline"] = f"{wins}/{len(errors)}"
+        summary.append(row)
+    if not summary:
+        return []
+    title = f"Over the baseline's lost stretches (>= {MIN_STRETCH} frames): motion error from the frame before"
+    return [Table("stretches", title, summary), Table("stretch-errors", "Every lost stretch", rows)]
+
+
 def relative_to_first(trajectory: Trajectory) -> Trajectory:
     """The trajectory expressed in the frame of its first pose (the origin of the predictions)."""
     return Trajectory(inverse(trajectory.poses[0]) @ trajectory.poses, trajectory.timestamps)
@@ -429,7 +470,7 @@ def build_report(paths: list[Path], out: Path, baseline: Path | None = None, bas
         add_motion_correlation(method, splits[method.label])
     readers = list({(r.dataset, r.name): r for split in splits.values() for r in split}.values())
     tables = [t for t in (kitti_table(methods), tum_table(methods)) if t is not None] + motion_tables(methods)
-    tables += sweep_tables(methods) + seed_tables(methods)
+    tables += sweep_tables(methods) + seed_tables(methods) + stretch_tables(methods, readers)
     plotted = [m for m in methods if plot_seed is None or seed_of(m) in (None, plot_seed)]
     pictures = write_plots(plotted, readers, out)
     if with_attention:

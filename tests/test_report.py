@@ -3,8 +3,10 @@
 import csv
 import json
 import math
+import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -94,6 +96,38 @@ def test_baseline_lost_track_shows_x(baseline_dir: Path, swept: Path, tmp_path: 
     build_report([swept], tmp_path / "report", lost, "lost")
     row = _rows(tmp_path / "report" / "kitti.csv")[-1]
     assert row["02 t_rel"] == LOST and row["Avg t_rel"] == LOST
+
+
+@pytest.mark.slow
+def test_stretches_score_every_method_where_the_baseline_lost_track(baseline_dir: Path, swept: Path,
+                                                                     tmp_path: Path) -> None:
+    record = json.loads((baseline_dir / "02.json").read_text())
+    unmeasured = [3 <= i <= 9 for i in range(len(record["status"]))]  # one stretch of 7 frames
+    lost = tmp_path / "lost"
+    lost.mkdir()
+    (lost / "02.json").write_text(json.dumps({**record, "unmeasured": unmeasured}))
+    shutil.copy(baseline_dir / "02.txt", lost / "02.txt")
+    build_report([swept], tmp_path / "report", lost, "VISO-like")
+    summary = {r["method"]: r for r in _rows(tmp_path / "report" / "stretches.csv")}
+    assert set(summary) == {"mode=full", "mode=no_temporal", "VISO-like"}
+    assert all(r["stretches"] == "1" and float(r["trans_pct mean"]) >= 0 for r in summary.values())
+    assert summary["mode=full"]["better than baseline"] in ("0/1", "1/1")
+    (row, *_) = _rows(tmp_path / "report" / "stretch-errors.csv")
+    assert row["frames"] == "3-9" and float(row["path_m"]) > 0
+
+
+def test_stretch_error_by_hand() -> None:
+    from dvo.core.stretches import runs, stretch_error, stretches
+
+    assert runs(np.array([1, 1, 0, 1, 0, 0, 1], bool)) == [(0, 1), (3, 3), (6, 6)]
+    assert stretches(np.array([0, 1, 1, 1, 0, 1, 1], bool), 2) == [(1, 3), (5, 6)]
+    gt = np.repeat(np.eye(4)[None], 5, 0)
+    gt[:, 2, 3] = np.arange(5.0)  # 1 m per frame along z
+    est = gt.copy()
+    est[2:, 2, 3] = est[2:, 2, 3] - 0.5  # the step into frame 2 is half as long
+    error = stretch_error(est, gt, 2, 3)  # from frame 1 to frame 3: 2 m true, 1.5 m estimated
+    assert error["path_m"] == pytest.approx(2.0) and error["trans_pct"] == pytest.approx(25.0)
+    assert error["rot_deg"] == pytest.approx(0.0)
 
 
 def test_average_is_the_mean_of_tracked_sequences() -> None:
