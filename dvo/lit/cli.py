@@ -4,7 +4,8 @@ On top of LightningCLI this adds the run directory (`runs/<name>/`, see `dvo.lit
 (CSV always, wandb offline unless `--wandb false` or `WANDB_MODE=disabled`), checkpoints (`last.ckpt`
 every `--save_every_n_steps` steps and at the end, `best.ckpt` by validation t_rel), atomic saves,
 and automatic resume: relaunching the same command continues from `runs/<name>/checkpoints/last.ckpt`
-with the same wandb run id and step counter.
+with the same wandb run id and step counter. The checkpoint a command starts from is checked before
+anything is written (`dvo.lit.resume`): readable, options that agree with it, steps left to train.
 """
 
 from __future__ import annotations
@@ -157,7 +158,6 @@ def lightning_main(argv: list[str]) -> int:
         args=argv,
     )
     return 0
-
 
 
 # jsonargparse's complaint about the class given for a subclass option (`model`, `data`), inside its list of
