@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "synth": ("dvo.data.synth_cli", "render a synthetic dataset in the KITTI or TUM layout"),
     "data": ("dvo.data.prepare_cli", "`dvo data prepare`: build the frame cache of a dataset"),
     "predict-seq": ("dvo.predict_cli", "predict whole sequences from a checkpoint, streaming, constant memory"),
+    "export": ("dvo.export.cli", "the streaming network as one deployable file (torch.export .pt2 or ONNX)"),
     "demo": ("dvo.demo", "the main job: synthesise, train the demo preset, evaluate"),
     "sweep": ("dvo.sweep", "run a grid of runs from conf/sweeps/NAME.yaml"),
     "tune": ("dvo.tune", "hyperparameter search with Optuna"),
