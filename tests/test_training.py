@@ -161,3 +161,10 @@ def test_loader_options_out_of_range_fail_before_anything_is_written(tiny_fit_ar
     err = capsys.readouterr().err
     assert f'Parser key "{key}"' in err and f"{value} does not conform" in err
     assert not (_runs(tiny_fit_args) / "bad").exists()
+
+
+def test_progress_bar_of_a_step_limited_fit(tiny_fit_args, capsys):
+    args = [*tiny_fit_args, "--trainer.enable_progress_bar", "true", "--trainer.max_steps", "2"]
+    assert main(["fit", *args, "--name", "bar", "--trainer.val_check_interval", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "Epoch 0 of max_steps 2" in out and "/-2" not in out

@@ -21,13 +21,13 @@ from typing import Any
 
 from jsonargparse import Namespace
 from lightning.pytorch import Trainer
-from lightning.pytorch.callbacks import Callback, ModelCheckpoint
+from lightning.pytorch.callbacks import Callback, ModelCheckpoint, ProgressBar
 from lightning.pytorch.cli import LightningArgumentParser, LightningCLI, SaveConfigCallback
 from lightning.pytorch.loggers import CSVLogger, Logger, WandbLogger
 
 from dvo.checkpoint import CheckpointError
 from dvo.errors import DataError
-from dvo.lit.callbacks import LastCheckpoint, ResultsCallback
+from dvo.lit.callbacks import LastCheckpoint, ResultsCallback, StepProgressBar
 from dvo.lit.checkpoint_io import AtomicCheckpointIO
 from dvo.lit.resume import DATA_CONFIG_KEY, check_start, plain
 from dvo.lit.run import RunDir, run_name
@@ -110,6 +110,9 @@ class DvoCLI(LightningCLI):
         plugins = config.get("plugins") or []
         config["plugins"] = [*plugins, AtomicCheckpointIO()] if isinstance(plugins, list) else plugins
         callbacks = [*callbacks, *self._checkpoints(cfg.save_every_n_steps)]
+        given = [*callbacks, *(config.get("callbacks") or [])]
+        if config.get("enable_progress_bar") is not False and not any(isinstance(c, ProgressBar) for c in given):
+            callbacks.append(StepProgressBar())
         return super()._instantiate_trainer(config, callbacks)
 
     def _loggers(self, cfg: Namespace) -> list[Logger]:
