@@ -107,3 +107,9 @@ def test_synthetic_separate_test_set(tmp_path):
     assert not np.allclose(dm.read_sequence("test-00").poses[:6], train0)
     with pytest.raises(ConfigError, match="test_seed must differ from seed"):
         SyntheticDataModule(**common, test_count=1, test_seed=0)
+    # another test set: texture-less, at every 2nd frame; only it is rendered, not new training data
+    other = SyntheticDataModule(**{**common, "sequences": 7}, test_count=1, test_frames=9,
+                                test_textureless_fraction=0.5, frame_step=2)
+    (reader,) = other.sequences("test")
+    assert len(reader) == 5 and reader.timestamps[1] == pytest.approx(2 * dm.sequences("test")[0].timestamps[1])
+    assert other.folders["test-"].name.endswith("-tl0.5") and not other.folder.exists()

@@ -115,6 +115,17 @@ class SequenceDataModule(L.LightningDataModule):
         return self._sequence_loader("test")
 
 
+def every(sequence: Sequence, step: int) -> Sequence:
+    """The sequence at every `step`-th frame (frames, timestamps, poses), itself when `step` is 1."""
+    if step == 1:
+        return sequence
+    if len(sequence) < 2 * step:
+        raise DataError(f"sequence {sequence.name}: {len(sequence)} frames are too few for frame_step {step}")
+    poses = None if sequence.poses is None else sequence.poses[::step]
+    return dataclasses.replace(sequence, frames=sequence.frames[::step], timestamps=sequence.timestamps[::step],
+                               poses=poses)
+
+
 class VODataModule(SequenceDataModule):
     """Shared machinery of the VO DataModules; subclasses say how to read one sequence.
 
@@ -127,19 +138,22 @@ class VODataModule(SequenceDataModule):
         batch_size: training windows per batch.
         num_workers: DataLoader worker processes.
         cache_dir: folder of the frame cache; None decodes every frame every time.
+        frame_step: every sequence of every split is read at every `frame_step`-th frame (a lower frame
+            rate: 30 Hz TUM footage at 3 is 10 Hz, three times the image motion between frames). The
+            timestamps and poses follow, so RPE per second and drift stay comparable.
     """
 
     def __init__(self, train_sequences: list[str], val_sequences: list[str], test_sequences: list[str],
                  image_size: list[int], seq_len: int = 11, stride: int = 1, skips: list[int] | None = None,
                  batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
-                 cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
+                 cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1) -> None:
         super().__init__()
         if image_size and (len(image_size) != 2 or min(image_size) < 1):
             raise ConfigError(f"image_size must be [H, W] with positive sizes, got {image_size}")
         self.splits = {"train": list(train_sequences), "val": list(val_sequences), "test": list(test_sequences)}
         self.image_size = tuple(image_size) if image_size else None
         self.seq_len, self.stride, self.skips = seq_len, stride, list(skips or [1])
-        self.batch_size, self.num_workers = batch_size, num_workers
+        self.batch_size, self.num_workers, self.frame_step = batch_size, num_workers, frame_step
         self.cache = FrameCache(cache_dir) if cache_dir is not None else None
         self._readers: dict[str, list[SequenceReader]] = {}
 
@@ -158,7 +172,8 @@ class VODataModule(SequenceDataModule):
         if split not in self._readers:
             if not self.splits[split]:
                 raise DataError(f"{type(self).__name__}: the {split} split lists no sequences")
-            self._readers[split] = [self._reader(self.read_sequence(name)) for name in self.splits[split]]
+            self._readers[split] = [self._reader(every(self.read_sequence(name), self.frame_step))
+                                    for name in self.splits[split]]
         return self._readers[split]
 
     def prepare_data(self) -> None:
@@ -194,12 +209,12 @@ class KittiDataModule(VODataModule):
                  val_sequences: list[str] | None = None, test_sequences: list[str] | None = None,
                  camera: str = "image_2", image_size: list[int] | None = None, seq_len: int = 11, stride: int = 1,
                  skips: list[int] | None = None, batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
-                 cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
+                 cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1) -> None:
         super().__init__(KITTI_TRAIN if train_sequences is None else train_sequences,
                          KITTI_TEST if val_sequences is None else val_sequences,
                          KITTI_TEST if test_sequences is None else test_sequences,
                          KITTI_IMAGE_SIZE if image_size is None else image_size, seq_len, stride, skips,
-                         batch_size, num_workers, cache_dir)
+                         batch_size, num_workers, cache_dir, frame_step)
         self.root, self.camera = root, camera
 
     def read_sequence(self, name: str) -> Sequence:
@@ -220,12 +235,12 @@ class TumDataModule(VODataModule):
                  val_sequences: list[str] | None = None, test_sequences: list[str] | None = None,
                  missing_gt: str = "drop", image_size: list[int] | None = None, seq_len: int = 11, stride: int = 1,
                  skips: list[int] | None = None, batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
-                 cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
+                 cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1) -> None:
         super().__init__(TUM_TRAIN if train_sequences is None else train_sequences,
                          TUM_TEST if val_sequences is None else val_sequences,
                          TUM_TEST if test_sequences is None else test_sequences,
                          TUM_IMAGE_SIZE if image_size is None else image_size, seq_len, stride, skips,
-                         batch_size, num_workers, cache_dir)
+                         batch_size, num_workers, cache_dir, frame_step)
         self.root, self.missing_gt = root, missing_gt
 
     def read_sequence(self, name: str) -> Sequence:
@@ -268,15 +283,17 @@ class SyntheticDataModule(VODataModule):
         test_count: sequences of the separate test set (0: none, test on the val sequences).
         test_frames: frames per test sequence (default `frames`).
         test_seed: generation seed of the test set (default `seed + 1`; must differ from `seed`).
+        test_textureless_fraction: that of the test set (default `textureless_fraction`).
         (the rest: see `VODataModule`)
     """
 
     def __init__(self, root: str = "data/synthetic", layout: str = "kitti", motion: str = "car", sequences: int = 4,
                  frames: int = 300, image_size: list[int] | None = None, seed: int = 0,
                  textureless_fraction: float = 0.0, val_count: int = 1, test_count: NonNegativeInt = 0,
-                 test_frames: int | None = None, test_seed: int | None = None, seq_len: int = 11, stride: int = 1,
+                 test_frames: int | None = None, test_seed: int | None = None,
+                 test_textureless_fraction: float | None = None, seq_len: int = 11, stride: int = 1,
                  skips: list[int] | None = None, batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
-                 cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
+                 cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1) -> None:
         size = list(SYNTH_IMAGE_SIZE if image_size is None else image_size)
         test_seed = seed + 1 if test_seed is None else test_seed
         if test_count and test_seed == seed:
@@ -286,26 +303,31 @@ class SyntheticDataModule(VODataModule):
         held = names[len(names) - val_count :] if val_count else []
         test = [f"{TEST_PREFIX}{name}" for name in synthetic_names(layout, test_count)] if test_count else held
         super().__init__(names[: len(names) - val_count], held, test, size, seq_len, stride, skips, batch_size,
-                         num_workers, cache_dir)
-        self.layout, self.motion, self.textureless_fraction = layout, motion, textureless_fraction
-        self.datasets = {"": (sequences, frames, seed)}  # name prefix -> (sequences, frames, seed)
+                         num_workers, cache_dir, frame_step)
+        self.layout, self.motion = layout, motion
+        # name prefix -> (sequences, frames, seed, textureless fraction)
+        self.datasets = {"": (sequences, frames, seed, textureless_fraction)}
         if test_count:
-            self.datasets[TEST_PREFIX] = (test_count, test_frames or frames, test_seed)
-        self.folders = {prefix: Path(root) / (f"{layout}-{motion}-{count}x{n}-{size[0]}x{size[1]}-seed{s}"
-                                              f"-tl{textureless_fraction:g}")
-                        for prefix, (count, n, s) in self.datasets.items()}
+            test_tl = textureless_fraction if test_textureless_fraction is None else test_textureless_fraction
+            self.datasets[TEST_PREFIX] = (test_count, test_frames or frames, test_seed, test_tl)
+        self.folders = {prefix: Path(root) / (f"{layout}-{motion}-{count}x{n}-{size[0]}x{size[1]}-seed{s}-tl{tl:g}")
+                        for prefix, (count, n, s, tl) in self.datasets.items()}
         self.folder = self.folders[""]
 
     def generate(self) -> Path:
         """Render the datasets (training and, with `test_count`, test) unless complete; returns the training one."""
-        for prefix, (count, frames, seed) in self.datasets.items():
-            render_once(self.folders[prefix], lambda out, c=count, n=frames, s=seed: generate(
-                out, self.layout, c, n, self.image_size, s, self.motion, self.textureless_fraction))
+        for prefix in self.datasets:
+            self._render(prefix)
         return self.folder
 
+    def _render(self, prefix: str) -> Path:
+        count, frames, seed, textureless = self.datasets[prefix]
+        return render_once(self.folders[prefix], lambda out: generate(
+            out, self.layout, count, frames, self.image_size, seed, self.motion, textureless))
+
     def read_sequence(self, name: str) -> Sequence:
-        self.generate()
         prefix = TEST_PREFIX if name.startswith(TEST_PREFIX) else ""
+        self._render(prefix)  # only the dataset read: testing on another test set renders no training data
         folder, stored = self.folders[prefix], name[len(prefix):]
         if self.layout == "kitti":
             sequence = kitti.read_sequence(folder, stored, "image_2")
@@ -325,7 +347,7 @@ def synthetic_names(layout: str, count: int) -> list[str]:
 
 VO_DATAMODULES: dict[str, type[VODataModule]] = {
     "kitti": KittiDataModule, "tum": TumDataModule, "synthetic": SyntheticDataModule}
-SHARED_ARGS = ("image_size", "seq_len", "stride", "skips", "batch_size", "num_workers", "cache_dir")
+SHARED_ARGS = ("image_size", "seq_len", "stride", "skips", "batch_size", "num_workers", "cache_dir", "frame_step")
 
 
 class MixedDataModule(SequenceDataModule):
@@ -348,13 +370,14 @@ class MixedDataModule(SequenceDataModule):
         epoch_size: training windows per epoch; default the total number of windows.
         seed: seeds the weighted sampler.
         image_size: [H, W] of every component's frames.
-        seq_len, stride, skips, batch_size, num_workers, cache_dir: see `VODataModule`.
+        seq_len, stride, skips, batch_size, num_workers, cache_dir, frame_step: see `VODataModule`.
     """
 
     def __init__(self, components: dict[str, dict], image_size: list[int], weights: dict[str, float] | None = None,
                  epoch_size: int | None = None, seed: int = 0, seq_len: int = 11, stride: int = 1,
                  skips: list[int] | None = None, batch_size: PositiveInt = 4,
-                 num_workers: NonNegativeInt = 0, cache_dir: str | None = DEFAULT_CACHE_DIR) -> None:
+                 num_workers: NonNegativeInt = 0, cache_dir: str | None = DEFAULT_CACHE_DIR,
+                 frame_step: PositiveInt = 1) -> None:
         super().__init__()
         if not components:
             raise ConfigError("MixedDataModule needs at least one component")
@@ -363,7 +386,8 @@ class MixedDataModule(SequenceDataModule):
             raise ConfigError(f"weights {self.weights} must give a non-negative weight to each component "
                               f"{sorted(components)}")
         shared = {"image_size": image_size, "seq_len": seq_len, "stride": stride,
-                  "skips": skips, "batch_size": batch_size, "num_workers": num_workers, "cache_dir": cache_dir}
+                  "skips": skips, "batch_size": batch_size, "num_workers": num_workers, "cache_dir": cache_dir,
+                  "frame_step": frame_step}
         self.components: dict[str, VODataModule] = {}
         for name, spec in components.items():
             spec = dict(spec)
