@@ -30,13 +30,15 @@ from dvo.export.metadata import INPUT_NAME, METADATA_FILE, METADATA_KEY, ExportM
 Program = Callable[[np.ndarray], np.ndarray]  # (T, 3, H, W) uint8 -> (T, 4, 4) float32
 
 
-def _load_onnx(path: Path, providers: Sequence[str] | None) -> tuple[ExportMetadata, Program]:
+def _load_onnx(path: Path, providers: Sequence[str] | None, threads: int | None) -> tuple[ExportMetadata, Program]:
     try:
         import onnxruntime as ort
     except ImportError:
         raise ConfigError(f"{path}: running an ONNX export needs onnxruntime (pip install onnxruntime)") from None
+    options = ort.SessionOptions()
+    options.intra_op_num_threads = threads or 0  # 0: onnxruntime's default, one per physical core
     try:
-        session = ort.InferenceSession(str(path), providers=list(providers or ["CPUExecutionProvider"]))
+        session = ort.InferenceSession(str(path), options, providers=list(providers or ["CPUExecutionProvider"]))
     except Exception as err:  # onnxruntime raises its own types for files that are not ONNX models
         raise DataError(f"{path}: not a readable ONNX model ({' '.join(str(err).split())[:200]})") from None
     metadata = ExportMetadata.from_json(session.get_modelmeta().custom_metadata_map.get(METADATA_KEY), path)
@@ -86,12 +88,15 @@ class ExportedProgram:
         return self._run(np.ascontiguousarray(frames))
 
 
-def load_exported(path: str | Path, providers: Sequence[str] | None = None) -> ExportedProgram:
+def load_exported(path: str | Path, providers: Sequence[str] | None = None,
+                  threads: int | None = None) -> ExportedProgram:
     """Load a file of `dvo export` (the format is read from the file: a .pt2 archive is a zip file).
 
     Args:
         path: the .pt2 or .onnx file.
         providers: onnxruntime execution providers of an ONNX file (default: the CPU).
+        threads: onnxruntime's intra-op threads of an ONNX file (default: one per physical core); a .pt2
+            program runs on torch's threads (`torch.set_num_threads`).
 
     Raises:
         DataError: the file is missing, unreadable, not a dvo export, or of an unknown format version.
@@ -99,7 +104,7 @@ def load_exported(path: str | Path, providers: Sequence[str] | None = None) -> E
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: exported program not found")
-    metadata, run = _load_torch_export(path) if zipfile.is_zipfile(path) else _load_onnx(path, providers)
+    metadata, run = _load_torch_export(path) if zipfile.is_zipfile(path) else _load_onnx(path, providers, threads)
     return ExportedProgram(path, metadata, run)
 
 
