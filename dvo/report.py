@@ -271,7 +271,9 @@ def seed_tables(methods: list[Method]) -> list[Table]:
     """Per sweep with a seed column: cells grouped by their other grid values, mean and std of each Avg over
     the cells that learned (`learned`; all cells when none has a speed correlation), and of the scalars
     `SEED_SCALARS`. `learned` counts them ("2/3"); a group where none learned gets the means of all its cells
-    and `learned` "0/3"."""
+    and `learned` "0/3". `paired` columns: the difference of each group's main metric from the first group's,
+    seed by seed (cells of one seed share the window order and augmentation, so the seed's effect cancels),
+    mean and std over the seeds where both learned."""
     tables = []
     for sweep in dict.fromkeys(m.sweep for m in methods if m.sweep and seed_of(m) is not None):
         groups: dict[tuple, list[Method]] = {}
@@ -279,6 +281,7 @@ def seed_tables(methods: list[Method]) -> list[Table]:
             if m.sweep == sweep:
                 groups.setdefault(tuple((k, v) for k, v in m.grid.items() if k not in SEED_COLUMNS), []).append(m)
         rows = []
+        first = next(iter(groups.values()))
         for key, cells in groups.items():
             verdicts = [learned(m) for m in cells]
             row: dict[str, Any] = {**dict(key), "seeds": len(cells)}
@@ -292,9 +295,24 @@ def seed_tables(methods: list[Method]) -> list[Table]:
             for metric in SEED_SCALARS:
                 if any(metric in m.values for m in counted):
                     _mean_std(row, metric, [m.values.get(metric, math.nan) for m in counted])
+            if cells is not first:
+                _paired(row, first, cells)
             rows.append(row)
         tables.append(Table(f"seeds-{sweep}", f"Sweep {sweep} over seeds: mean and std of the Avg", rows))
     return tables
+
+
+def _paired(row: dict[str, Any], reference: list[Method], cells: list[Method]) -> None:
+    """`row[paired <metric> mean/std]`: the cells' main-metric Avg minus the reference cell of the same seed."""
+    metric = next((m for m in MAIN_METRIC.values() if sequences_of(cells + reference, m)), None)
+    if metric is None:
+        return
+    sequences = sequences_of(cells + reference, metric)
+    by_seed = {seed_of(m): m for m in reference if learned(m) is not False}
+    deltas = [average(m, metric, sequences) - average(by_seed[seed_of(m)], metric, sequences) for m in cells
+              if learned(m) is not False and seed_of(m) in by_seed
+              and all(isinstance(average(c, metric, sequences), float) for c in (m, by_seed[seed_of(m)]))]
+    _mean_std(row, f"paired {metric}", deltas)
 
 
 def _mean_std(row: dict[str, Any], metric: str, values: list[Any]) -> None:

@@ -154,6 +154,8 @@ def test_seed_tables_average_the_cells_over_seeds() -> None:
     assert tracking["t_rel std"] == pytest.approx(2 * math.sqrt(2))
     assert full["seeds"] == 1 and full["t_rel mean"] == pytest.approx(41.0) and full["t_rel std"] == "-"
     assert "r_rel mean" not in tracking  # no such metric in the cells
+    assert full["paired t_rel mean"] == pytest.approx(-10.0) and full["paired t_rel std"] == "-"  # seed 0 only
+    assert "paired t_rel mean" not in tracking  # the reference group
     assert seed_tables([Method("run", {}, None, Path("."), sweep="ablation", grid={"": "full"})]) == []
 
 
