@@ -14,9 +14,13 @@ space:
 ```
 
 The study lives in `--storage` (default `sqlite:///<runs_dir>/<name>/study.db`; any SQLAlchemy URL,
-for example a PostgreSQL database shared by several machines). Each trial is a run named
-`<name>-t<number>`. Running the command again continues the study until `--trials` trials are
-complete; a trial interrupted by a crash is retried with the same parameters and resumes its run.
+for example `postgresql://user@host/dvo`, a database shared by workers on several machines). Each trial
+is a run named `<name>-t<number>`. Every worker (the same command, started by hand or by SLURM) runs
+trials until the study has `--trials` complete ones; a trial does not start when the trials before it
+already fill the count. A running trial writes a heartbeat every `--heartbeat` seconds; one whose
+heartbeat stops for twice that (its worker killed, its node lost) is marked failed and retried with the
+same parameters and run, which resumes from its `last.ckpt`. A trial whose run fails, or that is
+interrupted with Ctrl-C, stays failed and is not counted.
 
 Space entries: `float` and `int` take `low` <= `high` and `log` (then `low` > 0), `categorical` takes
 `choices`. Options the command does not know go to every trial's `dvo fit`; they are parsed once, with
@@ -27,11 +31,19 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import socket
+import time
+import warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import optuna
+import sqlalchemy
+from optuna.trial import FrozenTrial, TrialState
 
 from dvo.errors import ConfigError, FormatError
 from dvo.runner import RunSpec, check_options, execute, read_run_file
@@ -128,49 +140,141 @@ class Search:
                 for key, spec in self.space.items()}
 
 
-def _retry_interrupted(study: optuna.Study) -> None:
-    """Trials left RUNNING by a killed process fail, and their parameters are queued again."""
-    for trial in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
-        study.tell(trial.number, state=optuna.trial.TrialState.FAIL)
-        study.enqueue_trial(trial.params, user_attrs={"retry_of": trial.number, "run": trial.user_attrs.get("run")})
+def _run_name(prefix: str, trial: FrozenTrial | optuna.Trial) -> str:
+    return trial.user_attrs.get("run") or f"{prefix}-t{trial.number}"
+
+
+def _retry_stale(study: optuna.Study, trial: FrozenTrial) -> None:
+    """A trial whose heartbeat stopped (its worker was killed) is queued again, with its parameters and run."""
+    study.enqueue_trial(trial.params, user_attrs={"retry_of": trial.number, "run": _run_name(study.study_name, trial)})
+
+
+def counted_runs(study: optuna.Study) -> list[str]:
+    """The runs that take up the study's `--trials`, oldest first: those whose latest trial is complete,
+    running, waiting, or failed by a lost heartbeat (its retry being queued); not those pruned as surplus or
+    failed by an error."""
+    latest: dict[str, FrozenTrial] = {}
+    for trial in study.get_trials(deepcopy=False):  # by number: a run is ranked by its first trial
+        latest[_run_name(study.study_name, trial)] = trial
+    return [run for run, trial in latest.items()
+            if trial.state in (TrialState.COMPLETE, TrialState.RUNNING, TrialState.WAITING)
+            or (trial.state == TrialState.FAIL and "error" not in trial.user_attrs)]
+
+
+def open_study(search: Search, storage: str, heartbeat: int) -> optuna.Study:
+    """The study of `search` in the database at `storage` (created if new), with heartbeats.
+
+    Raises:
+        ConfigError: the URL is malformed, its database driver is not installed, or the database cannot be
+            reached.
+    """
+    shown = _shown(storage)
+    try:
+        with _quiet_experimental():
+            rdb = optuna.storages.RDBStorage(storage, heartbeat_interval=heartbeat,
+                                             heartbeat_stale_trial_callback=_retry_stale)
+        return optuna.create_study(study_name=search.name, storage=rdb, direction=search.direction,
+                                   load_if_exists=True)
+    except ImportError as err:  # Optuna's, from the driver's ModuleNotFoundError
+        driver = getattr(err.__cause__, "name", None) or "module"
+        raise ConfigError(f"--storage {shown}: its database driver {driver} is not installed "
+                          "(PostgreSQL: pip install 'dvo[cluster]')") from err
+    except sqlalchemy.exc.ArgumentError as err:
+        raise ConfigError(f"--storage {shown}: not a database URL ({err})") from err
+    except (sqlalchemy.exc.OperationalError, optuna.exceptions.StorageInternalError) as err:
+        reason = str(getattr(err, "orig", None) or err).strip().splitlines()[0]
+        raise ConfigError(f"--storage {shown}: cannot open the study database: {reason}") from err
+
+
+def _shown(storage: str) -> str:
+    """The URL without its password, for messages."""
+    try:
+        return sqlalchemy.engine.make_url(storage).render_as_string(hide_password=True)
+    except sqlalchemy.exc.ArgumentError:
+        return storage
+
+
+@contextmanager
+def _quiet_experimental() -> Iterator[None]:
+    """Optuna's heartbeats and constant liar, without its warnings that they are experimental."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        yield
+
+
+def _fail_stale(study: optuna.Study) -> None:
+    with _quiet_experimental():
+        optuna.storages.fail_stale_trials(study)
+
+
+def _complete(study: optuna.Study) -> int:
+    return len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+
+
+def _objective(search: Search, trials: int, extra: list[str], runs_dir: str) -> Callable[[optuna.Trial], float]:
+    """A trial: pruned at once if the trials before it fill the count, else its run's metric."""
+
+    def objective(trial: optuna.Trial) -> float:
+        name = _run_name(search.name, trial)
+        if name not in counted_runs(trial.study)[:trials]:
+            raise optuna.TrialPruned(f"the trials before {name} fill the {trials} wanted")
+        trial.set_user_attr("run", name)
+        trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
+        overrides = {k: _suggest(trial, k, s) for k, s in search.space.items()}
+        try:
+            results = execute(search.spec(name, overrides, extra, runs_dir))
+        except BaseException as err:  # a failed run or Ctrl-C: not retried (a killed worker is, by heartbeat)
+            trial.set_user_attr("error", f"{type(err).__name__}: {err}")
+            raise
+        value = results.get("fit", {}).get("val", {}).get(search.metric, math.nan)
+        if not math.isfinite(value):
+            trial.set_user_attr("error", f"no finite {search.metric}")
+            raise ConfigError(f"run {name}: no finite {search.metric} in its results.json")
+        return value
+
+    return objective
+
+
+def work(study: optuna.Study, objective: Callable[[optuna.Trial], float], trials: int, heartbeat: int,
+         seed: int) -> None:
+    """Run trials until the study has `trials` complete ones; wait while others run the last ones.
+
+    Each trial's TPE sampler is seeded with `seed` plus the study's trial count: one worker repeats its
+    study, and workers sharing one do not draw the same sequence of points."""
+    while _complete(study) < trials:
+        _fail_stale(study)
+        if len(counted_runs(study)) < trials or study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
+            with _quiet_experimental():
+                study.sampler = optuna.samplers.TPESampler(seed=seed + len(study.get_trials(deepcopy=False)),
+                                                           constant_liar=True)
+            study.optimize(objective, n_trials=1, catch=())
+        else:
+            time.sleep(heartbeat)
 
 
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="dvo tune", description=__doc__.split("\n\n")[0])
     parser.add_argument("search", help="search file, e.g. conf/tune/demo.yaml")
     parser.add_argument("--trials", type=int, required=True, help="complete trials wanted in the study")
-    parser.add_argument("--storage", default=None, help="SQLAlchemy URL of the study (default: sqlite file)")
+    parser.add_argument("--storage", default=None,
+                        help="SQLAlchemy URL of the study, e.g. postgresql://user@host/dvo (default: sqlite file)")
+    parser.add_argument("--heartbeat", type=int, default=60,
+                        help="seconds between a running trial's heartbeats; silent for twice that: retried")
     parser.add_argument("--runs-dir", default="runs", help="folder of the run directories")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the TPE sampler")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the TPE sampler (plus the trial count)")
     args, extra = parser.parse_known_args(argv)
+    if args.heartbeat < 1:
+        raise ConfigError(f"--heartbeat must be at least 1 second, got {args.heartbeat}")
     search = Search.load(args.search)
     check_options([search.spec(f"{search.name}-t0", search.first_point(), extra, args.runs_dir)], Path(args.search))
     folder = Path(args.runs_dir) / search.name
     folder.mkdir(parents=True, exist_ok=True)
     storage = args.storage or f"sqlite:///{folder / 'study.db'}"
-    study = optuna.create_study(
-        study_name=search.name,
-        storage=storage,
-        direction=search.direction,
-        sampler=optuna.samplers.TPESampler(seed=args.seed),
-        load_if_exists=True,
-    )
-    _retry_interrupted(study)
-
-    def objective(trial: optuna.Trial) -> float:
-        overrides = {k: _suggest(trial, k, s) for k, s in search.space.items()}
-        name = trial.user_attrs.get("run") or f"{search.name}-t{trial.number}"
-        trial.set_user_attr("run", name)
-        results = execute(search.spec(name, overrides, extra, args.runs_dir))
-        value = results.get("fit", {}).get("val", {}).get(search.metric, math.nan)
-        if not math.isfinite(value):
-            raise ConfigError(f"run {name}: no finite {search.metric} in its results.json")
-        return value
-
-    done = len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
-    remaining = max(0, args.trials - done)
-    print(f"dvo tune {search.name}: {done} trials complete, running {remaining} more ({storage})")
-    study.optimize(objective, n_trials=remaining, catch=())
+    study = open_study(search, storage, args.heartbeat)
+    done = _complete(study)
+    print(f"dvo tune {search.name}: {done} trials complete, running {max(0, args.trials - done)} more "
+          f"({_shown(storage)})", flush=True)
+    work(study, _objective(search, args.trials, extra, args.runs_dir), args.trials, args.heartbeat, args.seed)
     best = study.best_trial
     print(f"best trial {best.number}: {search.metric} = {best.value:.4f}, params {best.params}")
     return 0

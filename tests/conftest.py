@@ -1,6 +1,12 @@
 """Shared fixtures."""
 
+import json
 import os
+import pwd
+import shutil
+import subprocess
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -56,3 +62,55 @@ def fit_args(data: dict[str, str], runs_dir: Path) -> list[str]:
 def tiny_fit_args(tiny_synthetic: dict[str, str], tmp_path: Path) -> list[str]:
     """`dvo fit` options of a run that takes seconds (`fit_args`), run directories under `tmp_path/runs`."""
     return fit_args(tiny_synthetic, tmp_path / "runs")
+
+
+def tiny_run_file(path: Path, args: list[str], body: str) -> Path:
+    """A sweep or search file whose cells run `fit_args` options `args` (minus those the file sets itself)."""
+    configs = args[args.index("--config") + 1]
+    rest = [a for i, a in enumerate(args) if i not in (args.index("--config"), args.index("--config") + 1)]
+    runs_at = rest.index("--runs_dir")
+    del rest[runs_at : runs_at + 2]
+    path.write_text(f"configs: [{configs}]\nargs: {json.dumps(rest)}\n{body}")
+    return path
+
+
+def _server_user() -> str | None:
+    """The user to run a database server as: None (this one) unless root, then `postgres`; skips if absent."""
+    if os.geteuid() != 0:
+        return None
+    try:
+        return pwd.getpwnam("postgres").pw_name
+    except KeyError:
+        pytest.skip("PostgreSQL refuses to run as root and there is no `postgres` user (apt-get install postgresql)")
+
+
+@pytest.fixture(scope="session")
+def postgres_url() -> Iterator[str]:
+    """A throwaway PostgreSQL server (Debian's `postgresql` package) listening on a Unix socket in a temp dir,
+    as the SQLAlchemy URL of its `postgres` database; skips when the binaries are absent or it cannot start."""
+    found = sorted(Path("/usr/lib/postgresql").glob("*/bin/pg_ctl"))
+    if not found:
+        pytest.skip("PostgreSQL server not installed: no /usr/lib/postgresql/*/bin/pg_ctl (apt-get install postgresql)")
+    bin_dir, user = found[-1].parent, _server_user()
+    root = Path(tempfile.mkdtemp(prefix="dvo-pg-"))  # short: a socket path has at most 107 characters
+    if user:
+        shutil.chown(root, user)
+
+    def pg(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([str(bin_dir / args[0]), *args[1:]], user=user, capture_output=True, text=True,
+                              timeout=120)
+
+    data = str(root / "data")
+    steps = [("initdb", "-D", data, "-U", "postgres", "--auth=trust", "--no-sync", "-E", "UTF8"),
+             ("pg_ctl", "-D", data, "-l", str(root / "server.log"), "-w", "start",
+              "-o", f"-k {root} -c listen_addresses='' -c fsync=off")]
+    for step in steps:
+        done = pg(*step)
+        if done.returncode != 0:
+            shutil.rmtree(root, ignore_errors=True)
+            pytest.skip(f"PostgreSQL test server did not start: {step[0]}: {(done.stderr or done.stdout).strip()}")
+    try:
+        yield f"postgresql://postgres@/postgres?host={root}"
+    finally:
+        pg("pg_ctl", "-D", data, "-m", "immediate", "stop")
+        shutil.rmtree(root, ignore_errors=True)

@@ -15,6 +15,7 @@ import pytest
 import torch
 
 from dvo.cli import main
+from tests.conftest import tiny_run_file
 
 pytestmark = pytest.mark.slow
 
@@ -78,18 +79,8 @@ def test_ddp_two_processes_metric_equals_single_process(tiny_fit_args):
             assert ddp_val[key] == pytest.approx(single_val[key], rel=1e-5), key
 
 
-def _tiny_grid_file(path: Path, args: list[str], body: str) -> Path:
-    """A sweep or search file whose cells run `tiny_fit_args` (minus the options the file sets itself)."""
-    configs = args[args.index("--config") + 1]
-    rest = [a for i, a in enumerate(args) if i not in (args.index("--config"), args.index("--config") + 1)]
-    runs_at = rest.index("--runs_dir")
-    del rest[runs_at : runs_at + 2]
-    path.write_text(f"configs: [{configs}]\nargs: {json.dumps(rest)}\n{body}")
-    return path
-
-
 def test_sweep_completes_is_interrupted_and_resumes(tiny_fit_args, tmp_path):
-    sweep = _tiny_grid_file(tmp_path / "grid.yaml", tiny_fit_args, """name: grid
+    sweep = tiny_run_file(tmp_path / "grid.yaml", tiny_fit_args, """name: grid
 grid:
   data.init_args.seq_len: [4, 5]
   model.init_args.network.init_args.mode: [tracking, full]
@@ -120,7 +111,7 @@ test: false
 
 
 def test_optuna_study_of_two_trials_resumes_to_three(tiny_fit_args, tmp_path):
-    search = _tiny_grid_file(tmp_path / "search.yaml", tiny_fit_args, """name: study
+    search = tiny_run_file(tmp_path / "search.yaml", tiny_fit_args, """name: study
 metric: val/ate
 space:
   model.init_args.lr: {type: float, low: 1.0e-5, high: 1.0e-3, log: true}

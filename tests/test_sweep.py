@@ -1,8 +1,10 @@
 """`dvo sweep` and `dvo tune` without training: the CPU threads each parallel cell gets, one-line errors for
-malformed sweep and search files and mistyped options (before anything runs), retried trials."""
+malformed sweep and search files, mistyped options and bad study storages (before anything runs), retried,
+failed and surplus trials."""
 
 import os
 import re
+import time
 from pathlib import Path
 
 import optuna
@@ -118,13 +120,53 @@ def test_a_mistyped_tune_option_fails_before_the_study_is_created(tmp_path, caps
     assert not (tmp_path / "runs").exists()
 
 
-def test_interrupted_trials_fail_and_are_queued_again() -> None:
-    study = optuna.create_study()
+def _heartbeat_study(tmp_path: Path) -> optuna.Study:
+    return tune.open_study(tune.Search("s", ["conf/demo.yaml"], {}), f"sqlite:///{tmp_path / 'study.db'}", 1)
+
+
+def test_a_trial_whose_heartbeat_stops_fails_and_is_queued_again(tmp_path) -> None:
+    study = _heartbeat_study(tmp_path)
     trial = study.ask()
     lr = trial.suggest_float("model.init_args.lr", 1e-5, 1e-3, log=True)
-    trial.set_user_attr("run", "s-t0")  # the process running it was killed: the trial stays RUNNING
-    tune._retry_interrupted(study)
+    trial.set_user_attr("run", "s-t0")
+    study._storage.record_heartbeat(trial._trial_id)  # then its worker is killed: no more heartbeats
+    tune._fail_stale(study)
+    assert [t.state.name for t in study.get_trials(deepcopy=False)] == ["RUNNING"]  # within the grace period
+    assert tune.counted_runs(study) == ["s-t0"]
+    time.sleep(2.5)  # twice the heartbeat
+    tune._fail_stale(study)
     assert [t.state.name for t in study.get_trials(deepcopy=False)] == ["FAIL", "WAITING"]
+    assert tune.counted_runs(study) == ["s-t0"]  # the same run, not a new one
     retry = study.ask()  # the next trial takes the queued parameters and run
     assert retry.suggest_float("model.init_args.lr", 1e-5, 1e-3, log=True) == lr
     assert retry.user_attrs == {"retry_of": 0, "run": "s-t0"}
+
+
+def test_failed_and_surplus_trials_do_not_count(tmp_path) -> None:
+    study = _heartbeat_study(tmp_path)
+    study.tell(study.ask(), 1.0)
+    failed = study.ask()
+    failed.set_user_attr("error", "ConfigError: run s-t1: `dvo fit` exited with status 1")
+    study.tell(failed, state=optuna.trial.TrialState.FAIL)
+    study.tell(study.ask(), state=optuna.trial.TrialState.PRUNED)
+    running = study.ask()
+    assert tune.counted_runs(study) == ["s-t0", "s-t3"]
+    objective = tune._objective(tune.Search("s", ["conf/demo.yaml"], {}), 2, [], str(tmp_path / "runs"))
+    study.tell(running, 2.0)
+    with pytest.raises(optuna.TrialPruned, match="the trials before s-t4 fill the 2 wanted"):
+        objective(study.ask())
+
+
+@pytest.mark.parametrize(("storage", "message"), [
+    ("nonsense", r"--storage nonsense: not a database URL"),
+    ("mysql://dvo:secret@db/dvo", r"--storage mysql://dvo:\*\*\*@db/dvo: its database driver MySQLdb is not installed"),
+    ("sqlite:////no/such/folder/study.db", r"--storage sqlite:////no/such/folder/study\.db: cannot open the study "
+                                           r"database: unable to open database file"),
+])
+def test_a_bad_storage_is_a_one_line_error(storage, message, tmp_path, capsys) -> None:
+    search = _file(tmp_path, "name: s\nconfigs: [conf/demo.yaml]\nspace:\n"
+                             "  model.init_args.lr: {type: float, low: 1.0e-5, high: 1.0e-3, log: true}\n")
+    code, err = _dvo(["tune", str(search), "--trials", "1", "--storage", storage,
+                      "--runs-dir", str(tmp_path / "runs")], capsys)
+    assert code == 2 and len(err.splitlines()) == 1
+    assert re.search(f"^dvo tune: error: {message}", err), err
