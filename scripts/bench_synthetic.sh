@@ -15,7 +15,16 @@ $DVO sweep conf/sweeps/evidence_pairs.yaml --runs-dir runs
 for sweep in evidence_ablation evidence_seq_len evidence_temperature; do
   $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs --jobs 2
 done
-# 3. The classic baseline on the same test sequences (the cells name them test-NN; a view of the rendered
+# 3. The untrained networks on the same test sequences (the statistics fitted, the weights at initialisation),
+#    then the TUM layout: stage 1, the untrained network and stage 2.
+[ -f runs/evidence_untrained/results.json ] || $DVO test --config conf/demo.yaml --config conf/overlays/evidence.yaml \
+  --name evidence_untrained --runs_dir runs --wandb false
+TUM=(--config conf/demo.yaml --config conf/overlays/evidence.yaml --config conf/overlays/evidence_tum.yaml)
+$DVO sweep conf/sweeps/evidence_tum_pairs.yaml --runs-dir runs
+[ -f runs/evidence_tum_untrained/results.json ] || $DVO test "${TUM[@]}" --name evidence_tum_untrained \
+  --runs_dir runs --wandb false
+$DVO sweep conf/sweeps/evidence_tum_ablation.yaml --runs-dir runs --jobs 2
+# 4. The classic baseline on the same test sequences (the cells name them test-NN; a view of the rendered
 #    test set under those names) and on the real KITTI 06 and TUM fr1/rpy frames.
 TEST=data/synthetic/kitti-car-6x500-64x192-seed1-tl0
 VIEW=runs/baseline/evidence-test-set
@@ -30,6 +39,8 @@ $DVO baseline --dataset kitti --root ../shared/data/kitti/dataset --camera image
   --out runs/baseline/real-kitti
 $DVO baseline --dataset tum --root ../shared/data/tum --sequences rgbd_dataset_freiburg1_rpy \
   --out runs/baseline/real-tum
-# 4. The tables and plots.
+# 5. The tables and plots.
 $DVO report runs/evidence_ablation runs/evidence_seq_len runs/evidence_temperature \
   --baseline runs/baseline/evidence --plot-seed 0 --out docs/results
+$DVO report runs/evidence_tum_ablation --plot-seed 0 --out docs/results/tum
+# The untrained networks have no checkpoint to predict from: their test metrics are in runs/evidence{,_tum}_untrained/results.json.
