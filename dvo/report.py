@@ -193,16 +193,21 @@ class Table:
     title: str
     rows: list[dict[str, Any]]
 
+    @property
+    def columns(self) -> list[str]:
+        """Every row's keys, in the order they first appear (rows may lack some: printed `-`)."""
+        return list(dict.fromkeys(c for r in self.rows for c in r))
+
     def markdown(self) -> str:
-        columns = list(self.rows[0])
+        columns = self.columns
         lines = [f"## {self.title}", "", "| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-        lines += ["| " + " | ".join(_fmt(r[c]) for c in columns) + " |" for r in self.rows]
+        lines += ["| " + " | ".join(_fmt(r.get(c, MISSING)) for c in columns) + " |" for r in self.rows]
         return "\n".join(lines) + "\n"
 
     def write_csv(self, folder: Path) -> Path:
         path = folder / f"{self.name}.csv"
         with path.open("w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=list(self.rows[0]))
+            writer = csv.DictWriter(f, fieldnames=self.columns, restval=MISSING)
             writer.writeheader()
             writer.writerows(self.rows)
         return path

@@ -189,3 +189,11 @@ def test_seed_tables_leave_out_cells_that_did_not_learn() -> None:
     assert row["memory_occupancy mean"] == pytest.approx(0.5) and row["attention_entropy std"] == 0.0
     (none,) = seed_tables([cell("0", 50.0, 0.1), cell("1", 70.0, 0.2)])[0].rows
     assert none["learned"] == "0/2" and none["t_rel mean"] == pytest.approx(60.0)  # all cells, marked 0/2
+
+
+def test_tables_take_the_columns_of_every_row(tmp_path: Path) -> None:
+    from dvo.report import Table
+
+    table = Table("t", "T", [{"a": 1.0}, {"a": 2.0, "b": 3.0}])
+    assert table.columns == ["a", "b"] and "| 1.000 | - |" in table.markdown()
+    assert table.write_csv(tmp_path).read_text().splitlines() == ["a,b", "1.0,-", "2.0,3.0"]
