@@ -1,5 +1,6 @@
 """Frame cache: equals decoding, reused, rebuilt when frames or size change, never half-written."""
 
+import dataclasses
 import json
 import os
 
@@ -26,6 +27,17 @@ def test_cache_equals_decoding_and_is_reused(tmp_path):
     cold = SequenceReader(sequence, SIZE).frames(range(6))
     assert np.array_equal(cache.reader(sequence, SIZE).frames(range(6)).numpy(), cold.numpy())
     assert cache.get(sequence, (4, 6)) != data  # another size, another cache
+
+
+def test_other_frames_of_a_sequence_have_their_own_cache(tmp_path):
+    """Runs at another frame_step read every k-th frame: neither rebuild deletes the other's data."""
+    write_kitti(tmp_path)
+    sequence = kitti.read_sequence(tmp_path, "00")
+    every_2nd = dataclasses.replace(sequence, frames=sequence.frames[::2], timestamps=sequence.timestamps[::2])
+    cache = FrameCache(tmp_path / "cache")
+    full, half = cache.get(sequence, SIZE), cache.get(every_2nd, SIZE)
+    assert full != half and full.exists() and cache.lookup(sequence, SIZE) == full
+    assert np.array_equal(np.load(half)[1], np.load(full)[2])
 
 
 def test_rebuilt_when_a_frame_changes(tmp_path):

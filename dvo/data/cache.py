@@ -58,7 +58,9 @@ class FrameCache:
         self.directory = Path(directory)
 
     def _stem(self, sequence: Sequence, size: tuple[int, int]) -> str:
-        source = _digest(str(sequence.frames[0].parent.resolve()))
+        """Names one cache per frame list and size: a rebuild replaces the stale data of the same frames only,
+        so runs reading other frames of a sequence (another `frame_step`) never delete each other's."""
+        source = _digest("\n".join(str(frame.resolve()) for frame in sequence.frames))
         return f"{sequence.dataset}-{sequence.name}-{size[0]}x{size[1]}-{source}"
 
     def manifest_path(self, sequence: Sequence, size: tuple[int, int]) -> Path:
