@@ -27,8 +27,9 @@ Written to `--out` (Markdown tables in `report.md`, each also as CSV):
   the cells of seed S (and methods without a seed), to keep figures of many seeds readable.
 
 Metrics are the test values of `results.json` (else the last validation). Trajectories are the run's
-`predictions/<seq>.txt`; a run without them gets them predicted from its `last.ckpt` on the test split of
-its `config.yaml` (paths in it are relative to the directory `dvo fit` ran in, so run the report there).
+`predictions/<seq>.txt`; a run without them gets them predicted from its `last.ckpt` (a `dvo test` run of
+another run's checkpoint: from its `ckpt_path`) on the test split of its `config.yaml` (paths in it are
+relative to the directory `dvo fit` ran in, so run the report there).
 Runs may be on different datasets (the benchmark's KITTI- and TUM-layout networks): each is predicted,
 diagnosed and plotted on its own test split.
 """
@@ -57,8 +58,17 @@ from dvo.geometry import inverse
 from dvo.lit.prediction import PREDICTIONS_DIR, file_format
 from dvo.lit.run import RunDir
 from dvo.metrics.motion import motion_diagnostics
-from dvo.predict_cli import PIXEL_MAX, instantiate, load_module, predict_reader, run_config, write_prediction
+from dvo.predict_cli import (
+    CONFIG_NAME,
+    PIXEL_MAX,
+    instantiate,
+    load_module,
+    predict_reader,
+    run_config,
+    write_prediction,
+)
 from dvo.trajectory import Trajectory, read_kitti, read_tum
+from dvo.yamlfile import read_mapping
 
 LOST = "X"  # the paper's mark of a method that lost track
 MISSING = "-"
@@ -400,12 +410,23 @@ def splits_of(runs: list[Method]) -> dict[str, list[SequenceReader]]:
     return out
 
 
+def checkpoint_of(run: RunDir) -> Path:
+    """The weights a run's trajectories come from: its `last.ckpt`, or the `ckpt_path` of a `dvo test` run
+    that evaluated another run's checkpoint (e.g. on another test set)."""
+    if run.last_checkpoint.is_file():
+        return run.last_checkpoint
+    if given := read_mapping(run.root / CONFIG_NAME).get("ckpt_path"):
+        return Path(given)
+    raise DataError(f"{run.root}: no checkpoints/last.ckpt and no ckpt_path in its {CONFIG_NAME}: no weights to "
+                    "predict from (an untrained `dvo test` run?)")
+
+
 def ensure_predictions(method: Method, readers: list[SequenceReader]) -> None:
     """Predict the run's test sequences from its last.ckpt where `predictions/<seq>.txt` is missing."""
     missing = [r for r in readers if not (method.trajectories / f"{r.name}.txt").is_file()]
     if not missing:
         return
-    module = load_module(method.run.last_checkpoint)
+    module = load_module(checkpoint_of(method.run))
     for reader in missing:
         prediction = predict_reader(module, reader)
         write_prediction(method.trajectories, reader.name, prediction, file_format("auto", reader.dataset))

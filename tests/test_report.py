@@ -197,3 +197,18 @@ def test_tables_take_the_columns_of_every_row(tmp_path: Path) -> None:
     table = Table("t", "T", [{"a": 1.0}, {"a": 2.0, "b": 3.0}])
     assert table.columns == ["a", "b"] and "| 1.000 | - |" in table.markdown()
     assert table.write_csv(tmp_path).read_text().splitlines() == ["a,b", "1.0,-", "2.0,3.0"]
+
+
+def test_a_test_run_of_another_checkpoint_predicts_from_it(swept: Path, tmp_path: Path) -> None:
+    from dvo.lit.run import RunDir
+    from dvo.report import checkpoint_of
+
+    cell = RunDir(swept.parent / "ablation-mode=full")
+    assert checkpoint_of(cell) == cell.last_checkpoint
+    tested = tmp_path / "tested"
+    tested.mkdir()
+    (tested / "config.yaml").write_text(f"ckpt_path: {cell.last_checkpoint}\n")
+    assert checkpoint_of(RunDir(tested)) == cell.last_checkpoint
+    (tested / "config.yaml").write_text("ckpt_path: null\n")
+    with pytest.raises(DataError, match="no weights to predict from"):
+        checkpoint_of(RunDir(tested))
