@@ -39,8 +39,26 @@ $DVO baseline --dataset kitti --root ../shared/data/kitti/dataset --camera image
   --out runs/baseline/real-kitti
 $DVO baseline --dataset tum --root ../shared/data/tum --sequences rgbd_dataset_freiburg1_rpy \
   --out runs/baseline/real-tum
+# 4b. Texture-less stretches: the seed-0 cells of the ablation tested on 3 sequences of 500 frames with 30 %
+#     texture-less (`dvo test` of their checkpoints on another test set), and the baseline on the same frames.
+for mode in tracking no_temporal no_spatial full; do
+  [ -f runs/textureless-$mode-seed0/results.json ] || $DVO test --config runs/evidence_ablation-$mode-seed0/config.yaml \
+    --ckpt_path runs/evidence_ablation-$mode-seed0/checkpoints/last.ckpt --data.init_args.test_count 3 \
+    --data.init_args.test_textureless_fraction 0.3 --name textureless-$mode-seed0 --runs_dir runs --wandb false
+done
+TL=data/synthetic/kitti-car-3x500-64x192-seed1-tl0.3
+TLVIEW=runs/baseline/textureless-test-set
+mkdir -p $TLVIEW/sequences $TLVIEW/poses
+for i in 00 01 02; do
+  ln -sfn "$PWD/$TL/sequences/$i" $TLVIEW/sequences/test-$i
+  ln -sf "$PWD/$TL/poses/$i.txt" $TLVIEW/poses/test-$i.txt
+done
+$DVO baseline --dataset kitti --root $TLVIEW --sequences test-00 test-01 test-02 --patch-size 11 \
+  --out runs/baseline/textureless
 # 5. The tables and plots.
 $DVO report runs/evidence_ablation runs/evidence_seq_len runs/evidence_temperature \
   --baseline runs/baseline/evidence --plot-seed 0 --out docs/results
+$DVO report runs/textureless-{tracking,no_temporal,no_spatial,full}-seed0 --baseline runs/baseline/textureless \
+  --out docs/results/textureless
 $DVO report runs/evidence_tum_ablation --plot-seed 0 --out docs/results/tum
 # The untrained networks have no checkpoint to predict from: their test metrics are in runs/evidence{,_tum}_untrained/results.json.
