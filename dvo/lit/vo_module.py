@@ -237,9 +237,14 @@ class VOModule(L.LightningModule):
                              on_window=self._memory_usage)
         return stream.run(frames)
 
+    def _sum_over_ranks(self, sums: torch.Tensor) -> torch.Tensor:
+        """(K,) host sums added over the DDP processes (on the module's device, as the backend wants)."""
+        return self.trainer.strategy.reduce(sums.to(self.device), reduce_op="sum").cpu()
+
     def _log_metrics(self, split: str) -> None:
         values = self.metrics[split].compute()
-        values.update(self._memory_usage.compute())
+        distributed = self._trainer is not None and self.trainer.world_size > 1
+        values.update(self._memory_usage.compute(self._sum_over_ranks if distributed else None))
         self._memory_usage.reset()
         self.log_dict({f"{split}/{k}": v for k, v in values.items()}, sync_dist=False)
         self._plot_trajectories(split)
