@@ -44,6 +44,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from dvo.core import poses as core_poses
 from dvo.core.stretches import runs
 from dvo.data.images import parse_size
 from dvo.data.select import add_sequence_arguments, read
@@ -368,8 +369,7 @@ def step_of(motion: PairMotion, last_good: PairMotion | None, policy: str, lengt
 
 def gt_step_lengths(poses: np.ndarray) -> np.ndarray:
     """(N - 1,) norms of the ground-truth relative translations of (N, 4, 4) poses."""
-    steps = relative_poses(torch.from_numpy(poses))
-    return steps[:, :3, 3].norm(dim=-1).numpy()
+    return np.linalg.norm(core_poses.relative_poses(poses)[:, :3, 3], axis=-1)
 
 
 def _grey(rgb: np.ndarray) -> np.ndarray:

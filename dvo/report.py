@@ -323,10 +323,9 @@ def _paired(row: dict[str, Any], reference: list[Method], cells: list[Method]) -
     if metric is None:
         return
     sequences = sequences_of(cells + reference, metric)
-    by_seed = {seed_of(m): m for m in reference if learned(m) is not False}
-    deltas = [average(m, metric, sequences) - average(by_seed[seed_of(m)], metric, sequences) for m in cells
-              if learned(m) is not False and seed_of(m) in by_seed
-              and all(isinstance(average(c, metric, sequences), float) for c in (m, by_seed[seed_of(m)]))]
+    by_seed = {seed_of(m): average(m, metric, sequences) for m in reference if learned(m) is not False}
+    deltas = [value - by_seed[seed_of(m)] for m in cells if learned(m) is not False and seed_of(m) in by_seed
+              and isinstance(value := average(m, metric, sequences), float) and isinstance(by_seed[seed_of(m)], float)]
     _mean_std(row, f"paired {metric}", deltas)
 
 
