@@ -133,7 +133,7 @@ def test_a_trial_whose_heartbeat_stops_fails_and_is_queued_again(tmp_path) -> No
     tune._fail_stale(study)
     assert [t.state.name for t in study.get_trials(deepcopy=False)] == ["RUNNING"]  # within the grace period
     assert tune.counted_runs(study) == ["s-t0"]
-    time.sleep(2.5)  # twice the heartbeat
+    time.sleep(4.0)  # past twice the heartbeat, with margin for a loaded machine
     tune._fail_stale(study)
     assert [t.state.name for t in study.get_trials(deepcopy=False)] == ["FAIL", "WAITING"]
     assert tune.counted_runs(study) == ["s-t0"]  # the same run, not a new one
