@@ -4,8 +4,8 @@ name: evidence_tum_ablation
 configs: [conf/demo.yaml, conf/overlays/evidence.yaml, conf/overlays/evidence_tum.yaml]
 args: [--model.init_args.init_from, runs/evidence_tum_pairs-seed0]
 grid:
-  model.init_args.network.init_args.mode: [tracking, full]
-  seed_everything: [0]
+  model.init_args.network.init_args.mode: [tracking, no_temporal, no_spatial, full]
+  seed_everything: [0, 1, 2]
 labels:
   model.init_args.network.init_args.mode: ""
   seed_everything: seed
