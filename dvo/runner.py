@@ -8,13 +8,15 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from dvo.errors import ConfigError, FormatError
 from dvo.lit.run import RunDir
@@ -124,6 +126,44 @@ def is_finished(spec: RunSpec) -> bool:
     return results.get("fit", {}).get("status") == "finished" and (not spec.test or "test" in results)
 
 
+# The runs' processes now running (`execute`), to pass a SIGTERM on to (`forward_sigterm`).
+_RUNNING: set[subprocess.Popen] = set()
+_RUNNING_LOCK = threading.Lock()
+
+
+def _call(command: list[str], out: IO[str]) -> int:
+    """Run `command` to its end with output into `out`; the process is in `_RUNNING` meanwhile."""
+    proc = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT)
+    with _RUNNING_LOCK:
+        _RUNNING.add(proc)
+    try:
+        return proc.wait()
+    finally:
+        with _RUNNING_LOCK:
+            _RUNNING.discard(proc)
+
+
+@contextmanager
+def forward_sigterm() -> Iterator[None]:
+    """Inside, a SIGTERM to this process (a scheduler's requeue or preemption, `kill`) goes on to the runs'
+    processes, which save at the end of their step and exit; this process waits for them instead of dying
+    first. Main thread only (elsewhere: nothing changes)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def forward(signum: int, frame: Any) -> None:
+        with _RUNNING_LOCK:
+            for proc in _RUNNING:
+                proc.send_signal(signum)
+
+    previous = signal.signal(signal.SIGTERM, forward)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def execute(spec: RunSpec) -> dict[str, Any]:
     """Run (or resume) `fit`, then `test`; output goes to `<run>/launch.log`. Returns the results.
 
@@ -139,7 +179,7 @@ def execute(spec: RunSpec) -> dict[str, Any]:
                 continue
             out.write(f"$ {' '.join(spec.command(sub))}\n")
             out.flush()
-            code = subprocess.call(spec.command(sub), stdout=out, stderr=subprocess.STDOUT)
+            code = _call(spec.command(sub), out)
             if code != 0:
                 raise ConfigError(f"run {spec.name}: `dvo {sub}` exited with status {code}; see {log}")
     return read_results(spec.run)

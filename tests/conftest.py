@@ -1,11 +1,15 @@
 """Shared fixtures."""
 
+import contextlib
 import json
 import os
 import pwd
 import shutil
+import signal
+import socket
 import subprocess
 import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -113,4 +117,91 @@ def postgres_url() -> Iterator[str]:
         yield f"postgresql://postgres@/postgres?host={root}"
     finally:
         pg("pg_ctl", "-D", data, "-m", "immediate", "stop")
+        shutil.rmtree(root, ignore_errors=True)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+SLURM_CONF = """ClusterName=dvotest
+SlurmctldHost={host}(127.0.0.1)
+SlurmctldPort={ctld_port}
+SlurmdPort={d_port}
+SlurmUser=root
+SlurmdUser=root
+AuthType=auth/munge
+CredType=cred/munge
+AuthInfo=socket={root}/munge.socket
+StateSaveLocation={root}/state
+SlurmdSpoolDir={root}/spool
+SlurmctldPidFile={root}/slurmctld.pid
+SlurmdPidFile={root}/slurmd.pid
+SlurmctldLogFile={root}/slurmctld.log
+SlurmdLogFile={root}/slurmd.log
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_CPU
+MpiDefault=none
+ReturnToService=2
+InactiveLimit=0
+KillWait=30
+NodeName={host} NodeAddr=127.0.0.1 CPUs={cpus} RealMemory=1000 State=UNKNOWN
+PartitionName=debug Nodes=ALL Default=YES MaxTime=INFINITE State=UP
+"""
+
+
+@pytest.fixture(scope="session")
+def slurm_cluster() -> Iterator[Path]:
+    """A single-node SLURM cluster (Debian's `slurm-wlm` and `munge`: munged, slurmctld and slurmd on
+    localhost, CPU only, one CPU a task) in a temp dir; `SLURM_CONF` points the client commands at it for the
+    session. Yields the folder of its logs. Skips when the binaries are absent, without root, or when the
+    node does not come up."""
+    binaries = [shutil.which(b) or f"/usr/sbin/{b}" for b in ("munged", "mungekey", "slurmctld", "slurmd")]
+    missing = [b for b in binaries if not Path(b).is_file()] + [b for b in ("sbatch", "sinfo") if not shutil.which(b)]
+    if missing:
+        pytest.skip(f"SLURM test cluster: {missing} not installed (apt-get install slurm-wlm munge)")
+    if os.geteuid() != 0:
+        pytest.skip("SLURM test cluster: slurmd must run as root")
+    munged, mungekey, slurmctld, slurmd = binaries
+    root = Path(tempfile.mkdtemp(prefix="dvo-slurm-"))  # short: the munge socket path has at most 107 characters
+    for sub in ("state", "spool"):
+        (root / sub).mkdir()
+    conf = root / "slurm.conf"
+    conf.write_text(SLURM_CONF.format(host=socket.gethostname().split(".")[0], root=root, cpus=os.cpu_count() or 1,
+                                      ctld_port=_free_port(), d_port=_free_port()))
+    os.environ["SLURM_CONF"] = str(conf)
+    steps = [[mungekey, "--create", f"--keyfile={root}/munge.key"],
+             [munged, "--force", f"--socket={root}/munge.socket", f"--key-file={root}/munge.key",
+              f"--pid-file={root}/munged.pid", f"--log-file={root}/munged.log", f"--seed-file={root}/munge.seed"],
+             [slurmctld, "-c"], [slurmd]]
+
+    def stop() -> None:
+        subprocess.run(["scancel", "--full", "--quiet", "--user", "root"], capture_output=True, timeout=30)
+        for pid_file in ("slurmd.pid", "slurmctld.pid", "munged.pid"):
+            with contextlib.suppress(OSError, ValueError):
+                os.kill(int((root / pid_file).read_text()), signal.SIGTERM)
+        del os.environ["SLURM_CONF"]
+
+    for step in steps:
+        done = subprocess.run(step, capture_output=True, text=True, timeout=60)
+        if done.returncode != 0:
+            stop()
+            why = (done.stderr or done.stdout).strip()
+            pytest.skip(f"SLURM test cluster did not start: {Path(step[0]).name}: {why}")
+    deadline = time.monotonic() + 60
+    while subprocess.run(["sinfo", "-h", "-o", "%t"], capture_output=True, text=True).stdout.strip() != "idle":
+        if time.monotonic() > deadline:
+            stop()
+            pytest.skip(f"SLURM test cluster: the node did not become idle in 60 s (logs in {root})")
+        time.sleep(0.5)
+    try:
+        yield root
+    finally:
+        stop()
         shutil.rmtree(root, ignore_errors=True)

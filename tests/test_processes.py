@@ -20,9 +20,11 @@ from tests.conftest import tiny_run_file
 pytestmark = pytest.mark.slow
 
 
-def _dvo(args: list[str], **kwargs) -> subprocess.CompletedProcess:
+def _dvo(args: list[str], prefix: tuple[str, ...] | list[str] = (), **kwargs) -> subprocess.CompletedProcess:
+    """`dvo <args>` in a subprocess (after `prefix`, a launcher such as srun)."""
     env = {**os.environ, "WANDB_MODE": "disabled"}
-    return subprocess.run([sys.executable, "-m", "dvo.cli", *args], env=env, capture_output=True, text=True, **kwargs)
+    return subprocess.run([*prefix, sys.executable, "-m", "dvo.cli", *args], env=env, capture_output=True, text=True,
+                          **kwargs)
 
 
 def _runs(args: list[str]) -> Path:
@@ -55,12 +57,18 @@ def test_sigkill_then_the_same_command_resumes(tiny_fit_args):
     assert _step(last) == killed_at + 4
 
 
-def test_ddp_two_processes_metric_equals_single_process(tiny_fit_args):
-    """A 2-process DDP fit (gloo): its validation metrics, computed with the 3 sequences split over the
-    ranks and gathered, equal a single-process validation of the same checkpoint."""
+@pytest.mark.parametrize("launcher", ["local", "srun"])
+def test_ddp_two_processes_metric_equals_single_process(tiny_fit_args, launcher, request):
+    """A 2-process DDP fit (gloo), its processes started by Lightning or as 2 tasks of `srun` on the SLURM test
+    cluster (ranks from SLURM): its validation metrics, computed with the sequences split over the ranks and
+    gathered, equal a single-process validation of the same checkpoint."""
+    srun = []
+    if launcher == "srun":
+        request.getfixturevalue("slurm_cluster")
+        srun = ["srun", "--nodes=1", "--ntasks-per-node=2", "--cpus-per-task=1", "--job-name=dvo-ddp"]
     ddp = ["--data.init_args.val_count", "2", "--trainer.max_steps", "4", "--trainer.val_check_interval", "4"]
     fit = _dvo(["fit", *tiny_fit_args, *ddp, "--name", "ddp", "--trainer.strategy", "ddp",
-                "--trainer.devices", "2"], timeout=300)
+                "--trainer.devices", "2"], timeout=300, prefix=srun)
     assert fit.returncode == 0, fit.stderr[-3000:]
     run = _runs(tiny_fit_args) / "ddp"
     results = json.loads((run / "results.json").read_text())

@@ -13,7 +13,8 @@ from dvo.cli import main
 
 ROOT = Path(__file__).parents[1]
 SCRIPT = ROOT / "scripts" / "slurm" / "train.sbatch"
-SLURM_VARIABLES = {"SLURM_NTASKS_PER_NODE": "4", "SLURM_NNODES": "2", "RUN_NAME": "kitti_paper-ddp"}
+SLURM_VARIABLES = {"SLURM_NTASKS_PER_NODE": "4", "SLURM_NNODES": "2", "RUN_NAME": "kitti_paper-ddp",
+                   "CONFIG": "conf/kitti_paper.yaml"}  # the script's default
 
 
 def _directives() -> dict[str, str]:
@@ -33,8 +34,8 @@ def _fit_arguments(monkeypatch: pytest.MonkeyPatch) -> list[str]:
     command = SCRIPT.read_text().replace("\\\n", " ")
     (line,) = [line for line in command.splitlines() if line.startswith("srun ")]
     words = shlex.split(os.path.expandvars(line))
-    assert words[:3] == ["srun", ".venv/bin/dvo", "fit"]
-    return words[3:]
+    assert words[:3] == ["srun", ".venv/bin/dvo", "fit"] and words[-1] == "$@"  # the script's arguments go to fit
+    return words[3:-1]
 
 
 def test_script_requests_requeue_and_the_warning_signal():

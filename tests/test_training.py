@@ -58,10 +58,11 @@ class CrashError(RuntimeError):
     """Stands for a process killed in the middle of training."""
 
 
-@pytest.mark.parametrize("stop", ["crash", "ctrl_c"])
+@pytest.mark.parametrize("stop", ["crash", "ctrl_c", "sigterm"])
 def test_resume_mid_epoch_gives_identical_weights(tiny_fit_args, monkeypatch, stop):
     """Train 8 steps straight; or stop during step 6 and relaunch: the same weights. A crash loses step 5
-    (last.ckpt from step 4); Ctrl+C finishes step 6, saves it, exits 1 and records `stopped`."""
+    (last.ckpt from step 4); Ctrl+C finishes step 6, saves it, exits 1 and records `stopped`; SIGTERM (a
+    scheduler's requeue) the same with exit status 143."""
     from dvo.lit.vo_module import VOModule
 
     common = [*tiny_fit_args, "--trainer.max_steps", "8", "--save_every_n_steps", "4"]
@@ -72,12 +73,15 @@ def test_resume_mid_epoch_gives_identical_weights(tiny_fit_args, monkeypatch, st
         if self.global_step == 5:
             if stop == "crash":
                 raise CrashError("killed")
-            os.kill(os.getpid(), signal.SIGINT)  # handled at the end of this step
+            os.kill(os.getpid(), signal.SIGINT if stop == "ctrl_c" else signal.SIGTERM)  # handled at the step's end
         return real_step(self, batch, batch_idx)
 
     monkeypatch.setattr(VOModule, "training_step", stopping)
-    with pytest.raises(CrashError if stop == "crash" else SystemExit) as stopped:
-        main(["fit", *common, "--name", "halted"])
+    if stop == "sigterm":
+        assert main(["fit", *common, "--name", "halted"]) == 143
+    else:
+        with pytest.raises(CrashError if stop == "crash" else SystemExit) as stopped:
+            main(["fit", *common, "--name", "halted"])
     run = _runs(tiny_fit_args) / "halted"
     last = run / "checkpoints" / "last.ckpt"
     assert torch.load(last, weights_only=False)["global_step"] == (4 if stop == "crash" else 6)

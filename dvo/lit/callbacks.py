@@ -23,6 +23,7 @@ import torch
 from lightning.pytorch.callbacks import RichProgressBar
 from lightning.pytorch.loggers import WandbLogger
 from lightning.pytorch.trainer.states import TrainerFn
+from lightning.pytorch.utilities.exceptions import SIGTERMException
 
 from dvo.jsonfile import write_json
 from dvo.lit.evaluation import evaluate_sequences
@@ -46,7 +47,10 @@ class LastCheckpoint(L.Callback):
     Ctrl+C during `fit` is deferred to the end of the running step: the checkpoint is saved there, at a step
     boundary (so the resumed run sees exactly the batches an uninterrupted one would), and then the
     interrupt goes on as Lightning handles it (exit status 1, `results.json` records `stopped`). A second
-    Ctrl+C aborts at once. Under DDP the ranks agree on the step to stop at.
+    Ctrl+C aborts at once. SIGTERM (a scheduler's preemption or requeue, `kill`) is saved the same way:
+    Lightning notes the signal and stops after the step (`SIGTERMException`, exit status 143 from `dvo`).
+    A SIGTERM that lands after this step's save point is not saved: the relaunch redoes the steps since
+    the last `every_n_steps` save. Under DDP the ranks agree on the step to stop at.
     """
 
     def __init__(self, path: str | Path, every_n_steps: int) -> None:
@@ -84,10 +88,12 @@ class LastCheckpoint(L.Callback):
     def on_train_batch_end(self, trainer: L.Trainer, pl_module: L.LightningModule, *args: Any) -> None:
         if self.every_n_steps > 0 and trainer.global_step % self.every_n_steps == 0:
             self._save(trainer)
-        if trainer.strategy.reduce_boolean_decision(self._interrupted, all=False):
+        if trainer.strategy.reduce_boolean_decision(self._interrupted or trainer.received_sigterm, all=False):
             self._save(trainer)
             self._stop_deferring()
-            raise KeyboardInterrupt
+            if self._interrupted:
+                raise KeyboardInterrupt
+            raise SIGTERMException
 
     def on_train_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         self._save(trainer)

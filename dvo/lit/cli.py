@@ -24,6 +24,7 @@ from lightning.pytorch import Trainer
 from lightning.pytorch.callbacks import Callback, ModelCheckpoint, ProgressBar
 from lightning.pytorch.cli import LightningArgumentParser, LightningCLI, SaveConfigCallback
 from lightning.pytorch.loggers import CSVLogger, Logger, WandbLogger
+from lightning.pytorch.utilities.exceptions import SIGTERMException
 
 from dvo.checkpoint import CheckpointError
 from dvo.errors import DataError
@@ -145,21 +146,29 @@ class DvoCLI(LightningCLI):
         return [LastCheckpoint(self.run.last_checkpoint, every_n_steps), best, ResultsCallback()]
 
 
+# The exit status of a run stopped by SIGTERM (saved, resumable): the shell's status of a command killed by it.
+TERMINATED_STATUS = 128 + 15
+
+
 def lightning_main(argv: list[str]) -> int:
     """Entry point of the Lightning subcommands; `argv` starts with the subcommand."""
     warnings.filterwarnings("ignore", message="LightningCLI's args parameter is intended")
     warnings.filterwarnings("ignore", message="You have overridden `on_after_batch_transfer`")
     warnings.filterwarnings("ignore", message=r"`isinstance\(treespec, LeafSpec\)` is deprecated")
-    DvoCLI(
-        model_class=None,
-        datamodule_class=None,
-        subclass_mode_model=True,
-        subclass_mode_data=True,
-        save_config_callback=RunConfigCallback,
-        save_config_kwargs={"overwrite": True},
-        auto_configure_optimizers=False,
-        args=argv,
-    )
+    try:
+        DvoCLI(
+            model_class=None,
+            datamodule_class=None,
+            subclass_mode_model=True,
+            subclass_mode_data=True,
+            save_config_callback=RunConfigCallback,
+            save_config_kwargs={"overwrite": True},
+            auto_configure_optimizers=False,
+            args=argv,
+        )
+    except SIGTERMException:
+        print("dvo: stopped by SIGTERM; the same command resumes from the run's last.ckpt", file=sys.stderr)
+        return TERMINATED_STATUS
     return 0
 
 

@@ -10,11 +10,15 @@
 #
 # Requeue: 90 s before the time limit SLURM sends SIGUSR1 to the tasks (--signal); Lightning's SLURM
 # plugin then saves runs/<name>/hpc_ckpt_<n>.ckpt and calls `scontrol requeue $SLURM_JOB_ID`. A preempted
-# job is requeued by SLURM itself (--requeue, on partitions with PreemptMode=REQUEUE). The relaunched job
-# runs this same command: the run name is fixed (--name), so `dvo fit` finds
-# runs/<name>/checkpoints/last.ckpt and resumes from it (same step, same wandb run, exact mid-epoch
-# position). While a run has a last.ckpt, Lightning's hpc checkpoint is not used: the work since the last
-# --save_every_n_steps save is redone, so keep that interval short against the preemption rate.
+# job is requeued by SLURM itself (--requeue, on partitions with PreemptMode=REQUEUE). Either way the
+# requeue sends SIGTERM to the tasks: `dvo fit` saves runs/<name>/checkpoints/last.ckpt at the end of the
+# running step and exits (status 143). The relaunched job runs this same command: the run name is fixed
+# (--name), so `dvo fit` finds last.ckpt and resumes from it (same step, same wandb run, exact mid-epoch
+# position; the final weights equal an uninterrupted run's, tests/test_cluster.py). Lightning's hpc
+# checkpoint is not used while a run has a last.ckpt.
+#
+# Another preset or more options: CONFIG=conf/tum_paper.yaml sbatch scripts/slurm/train.sbatch --trainer.max_steps 1000
+# (the options after the script go to `dvo fit`; sbatch options before it replace the directives below).
 #
 #SBATCH --job-name=dvo-kitti
 #SBATCH --nodes=2
@@ -33,6 +37,8 @@ set -euo pipefail
 RUN_NAME=${RUN_NAME:-kitti_paper-ddp}
 export WANDB_MODE=${WANDB_MODE:-offline}  # compute nodes rarely reach the internet: `wandb sync` later
 
-srun .venv/bin/dvo fit --config conf/kitti_paper.yaml --name "$RUN_NAME" \
+CONFIG=${CONFIG:-conf/kitti_paper.yaml}
+
+srun .venv/bin/dvo fit --config "$CONFIG" --name "$RUN_NAME" \
     --trainer.strategy ddp --trainer.devices "$SLURM_NTASKS_PER_NODE" --trainer.num_nodes "$SLURM_NNODES" \
-    --save_every_n_steps 500
+    --save_every_n_steps 500 "$@"
