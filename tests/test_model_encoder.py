@@ -103,3 +103,20 @@ def test_flownet_decoder_scales(H: int, W: int) -> None:
     assert {"deconv5.0.weight", "predict_flow2.weight", "upsampled_flow3_to_2.weight", "conv6_1.0.bias"} <= set(
         model.state_dict()
     )
+
+
+def test_channels_last_and_compiled_encoder_give_the_same_features_and_keys():
+    """`use_channels_last` and an in-place `compile` (the trainer options `channels_last`, `compile_encoder`)
+    change neither the features (float rounding aside) nor the state dict's keys, so checkpoints load both ways."""
+    torch.manual_seed(0)
+    encoder = FlowNetEncoder(width=1 / 16).eval()
+    pairs = torch.rand(2, 6, 64, 192)
+    keys = list(encoder.state_dict())
+    with torch.no_grad():
+        plain = encoder(pairs)
+        encoder.use_channels_last()
+        assert encoder.conv2[0].weight.is_contiguous(memory_format=torch.channels_last)
+        torch.testing.assert_close(encoder(pairs), plain, rtol=1e-5, atol=1e-6)
+        encoder.compile(backend="aot_eager")
+        torch.testing.assert_close(encoder(pairs), plain, rtol=1e-5, atol=1e-6)
+    assert list(encoder.state_dict()) == keys

@@ -172,3 +172,18 @@ def test_progress_bar_of_a_step_limited_fit(tiny_fit_args, capsys):
     assert main(["fit", *args, "--name", "bar", "--trainer.val_check_interval", "2"]) == 0
     out = capsys.readouterr().out
     assert "Epoch 0 of max_steps 2" in out and "/-2" not in out
+
+
+def test_compiled_channels_last_encoder_trains_and_resumes(tiny_fit_args):
+    """The GPU-path options on the CPU: a fit with the encoder compiled (the aot_eager backend, which traces
+    as inductor does without generating code) in channels-last format trains, saves, and its checkpoint
+    loads into a plain network."""
+    from dvo.lit.vo_module import VOModule
+
+    options = ["--model.init_args.compile_encoder", "aot_eager", "--model.init_args.channels_last", "true",
+               "--trainer.max_steps", "2", "--trainer.val_check_interval", "2", "--name", "compiled"]
+    assert main(["fit", *tiny_fit_args, *options]) == 0
+    last = _runs(tiny_fit_args) / "compiled" / "checkpoints" / "last.ckpt"
+    assert torch.load(last, weights_only=False)["global_step"] == 2
+    plain = VOModule.load_from_checkpoint(last, compile_encoder=None, channels_last=False)
+    assert not plain.network.encoder.conv1[0].weight.is_contiguous(memory_format=torch.channels_last)

@@ -20,8 +20,9 @@ from dvo.checkpoint import load_run_checkpoint
 from dvo.errors import ConfigError
 
 DATA_CONFIG_KEY = "dvo_data_config"  # the data options of the run, in its checkpoints
-# The files the weights started from (a checkpoint's weights replace them) and where and how fast data loads.
-INDEPENDENT_KEYS = ("init_from", "encoder_weights", "num_workers", "cache_dir")
+# The files the weights started from (a checkpoint's weights replace them), where and how fast data loads, and
+# how the network is run (compiled, memory format): a resumed run may change them.
+INDEPENDENT_KEYS = ("init_from", "encoder_weights", "num_workers", "cache_dir", "compile_encoder", "channels_last")
 
 
 def plain(value: Any) -> Any:

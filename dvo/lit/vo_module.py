@@ -83,6 +83,12 @@ class VOModule(L.LightningModule):
         init_lr_scale: learning-rate multiplier of the tensors taken from `init_from` (the new ones get `lr`).
         eval_seq_len: window length of the sliding-window evaluation over whole sequences; None takes
             the training windows' length (`datamodule.seq_len`), else 11.
+        compile_encoder: a `torch.compile` backend ("inductor"; "aot_eager" traces without generating code)
+            for the FlowNetS encoder, compiled in place (the checkpoint's keys stay as they are), or None.
+            Only the encoder: it holds most of the computation at fixed shapes, while the memory's selection
+            of hidden states depends on the data. Kept only where it measures faster (docs/training.md).
+        channels_last: the encoder's weights and activations in channels-last memory format (NHWC), which
+            GPU convolutions in bf16 prefer. The values are the same up to float rounding.
     """
 
     def __init__(
@@ -107,6 +113,8 @@ class VOModule(L.LightningModule):
         init_from: str | None = None,
         init_lr_scale: float = 1.0,
         eval_seq_len: int | None = None,
+        compile_encoder: str | None = None,
+        channels_last: bool = False,
     ) -> None:
         super().__init__()
         # The injected modules' class_path configs are saved too (LightningCLI records them), so
@@ -127,6 +135,10 @@ class VOModule(L.LightningModule):
         self.metrics = nn.ModuleDict({split: SequenceMetrics() for split in ("val", "test")})
         self._initialised: set[str] = set()  # names of the parameters taken from `init_from`
         self._memory_usage = MemoryUsage()  # of the evaluation windows since the last log
+        if channels_last:
+            self.network.encoder.use_channels_last()
+        if compile_encoder is not None:
+            self.network.encoder.compile(backend=compile_encoder)
 
     @property
     def eval_seq_len(self) -> int:

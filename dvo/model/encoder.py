@@ -69,6 +69,12 @@ class FlowNetEncoder(nn.Module):
         self.out_channels = scaled(FLOWNET_LAYERS[-1][2], width)
         init_msra(self)  # as FlowNetS; pretrained weights replace it
         self.register_buffer("mean", torch.tensor(FLOWNET_MEAN * 2).view(1, 6, 1, 1), persistent=False)
+        self.memory_format = torch.contiguous_format
+
+    def use_channels_last(self) -> FlowNetEncoder:
+        """Weights and activations in channels-last (NHWC) memory format from now on; returns self."""
+        self.memory_format = torch.channels_last
+        return self.to(memory_format=torch.channels_last)
 
     def pyramid(self, pairs: torch.Tensor) -> list[torch.Tensor]:
         """Features of conv2, conv3_1, conv4_1, conv5_1, conv6 (finest first).
@@ -76,7 +82,7 @@ class FlowNetEncoder(nn.Module):
         Args:
             pairs: (N, 6, H, W) two RGB images in [0, 1] stacked along channels.
         """
-        x = pairs - self.mean
+        x = (pairs - self.mean).contiguous(memory_format=self.memory_format)
         out = []
         for name, *_ in FLOWNET_LAYERS:
             x = getattr(self, name)(x)
