@@ -68,6 +68,18 @@ def tiny_fit_args(tiny_synthetic: dict[str, str], tmp_path: Path) -> list[str]:
     return fit_args(tiny_synthetic, tmp_path / "runs")
 
 
+# The body of a 2x2 sweep file of tiny runs (seq_len 4, 5 x tracking, full), without test, for `tiny_run_file`.
+GRID_2X2 = """name: grid
+grid:
+  data.init_args.seq_len: [4, 5]
+  model.init_args.network.init_args.mode: [tracking, full]
+labels:
+  data.init_args.seq_len: T
+  model.init_args.network.init_args.mode: ""
+test: false
+"""
+
+
 def tiny_run_file(path: Path, args: list[str], body: str) -> Path:
     """A sweep or search file whose cells run `fit_args` options `args` (minus those the file sets itself)."""
     configs = args[args.index("--config") + 1]

@@ -17,7 +17,7 @@ import torch
 
 from dvo.cli import main
 from dvo.sweep import Sweep
-from tests.conftest import DEMO_CONFIG, tiny_run_file
+from tests.conftest import DEMO_CONFIG, GRID_2X2, tiny_run_file
 
 pytestmark = pytest.mark.slow
 ROOT = Path(__file__).parents[1]
@@ -80,16 +80,8 @@ def _uninterrupted(command: list[str], name: str, runs: Path) -> Path:
 
 
 def test_sweep_array_job_requeued_cells_resume_and_collect(slurm_cluster, tiny_fit_args, tmp_path, capsys):
-    sweep_file = tiny_run_file(tmp_path / "grid.yaml", [*tiny_fit_args, *STEPS], """name: grid
-grid:
-  data.init_args.seq_len: [4, 5]
-  model.init_args.network.init_args.mode: [tracking, full]
-labels:
-  data.init_args.seq_len: T
-  model.init_args.network.init_args.mode: ""
-test: false
-slurm: {cpus-per-task: 1}
-""")
+    body = GRID_2X2 + "slurm: {cpus-per-task: 1}\n"
+    sweep_file = tiny_run_file(tmp_path / "grid.yaml", [*tiny_fit_args, *STEPS], body)
     runs = tmp_path / "slurm-runs"
     command = ["sweep", str(sweep_file), "--runs-dir", str(runs)]
     assert main([*command, "--collect"]) == 1  # nothing run yet

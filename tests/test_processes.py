@@ -15,7 +15,7 @@ import pytest
 import torch
 
 from dvo.cli import main
-from tests.conftest import tiny_run_file
+from tests.conftest import GRID_2X2, tiny_run_file
 
 pytestmark = pytest.mark.slow
 
@@ -88,15 +88,7 @@ def test_ddp_two_processes_metric_equals_single_process(tiny_fit_args, launcher,
 
 
 def test_sweep_completes_is_interrupted_and_resumes(tiny_fit_args, tmp_path):
-    sweep = tiny_run_file(tmp_path / "grid.yaml", tiny_fit_args, """name: grid
-grid:
-  data.init_args.seq_len: [4, 5]
-  model.init_args.network.init_args.mode: [tracking, full]
-labels:
-  data.init_args.seq_len: T
-  model.init_args.network.init_args.mode: ""
-test: false
-""")
+    sweep = tiny_run_file(tmp_path / "grid.yaml", tiny_fit_args, GRID_2X2)
     runs = tmp_path / "sweep-runs"
     env = {**os.environ, "WANDB_MODE": "disabled"}
     proc = subprocess.Popen([sys.executable, "-m", "dvo.cli", "sweep", str(sweep), "--runs-dir", str(runs)],
