@@ -102,7 +102,7 @@ class Sweep:
         out = []
         for values in itertools.product(*(self.grid[k] for k in keys)):
             point = dict(zip(keys, values, strict=True))
-            suffix = "-".join(f"{self.label(k)}{v}" for k, v in point.items())
+            suffix = "-".join(f"{self.label(k)}{_value_name(v)}" for k, v in point.items())
             spec = RunSpec(
                 name=f"{self.name}-{suffix}",
                 configs=self.configs,
@@ -114,6 +114,11 @@ class Sweep:
             )
             out.append((point, spec))
         return out
+
+
+def _value_name(value: Any) -> str:
+    """A grid value in a run name: lists joined by "x" (`[128, 192]` -> `128x192`), the rest as written."""
+    return "x".join(map(_value_name, value)) if isinstance(value, list) else str(value)
 
 
 def summary_rows(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]]) -> list[dict[str, Any]]:

@@ -170,3 +170,13 @@ def test_a_bad_storage_is_a_one_line_error(storage, message, tmp_path, capsys) -
                       "--runs-dir", str(tmp_path / "runs")], capsys)
     assert code == 2 and len(err.splitlines()) == 1
     assert re.search(f"^dvo tune: error: {message}", err), err
+
+
+def test_list_values_name_runs_without_brackets_or_spaces(tmp_path) -> None:
+    path = tmp_path / "sizes.yaml"
+    path.write_text(yaml.safe_dump({"name": "sizes", "configs": ["conf/demo.yaml"],
+                                    "grid": {"data.init_args.image_size": [[128, 192], [64, 192]]},
+                                    "labels": {"data.init_args.image_size": "size"}}))
+    cells = sweep.Sweep.load(path).cells("runs", [])
+    assert [spec.name for _, spec in cells] == ["sizes-size128x192", "sizes-size64x192"]
+    assert cells[0][1].arguments("fit")[-2:] == ["--data.init_args.image_size", "[128, 192]"]
