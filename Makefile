@@ -23,9 +23,11 @@ demo: $(STAMP)
 test: $(STAMP)
 	WANDB_MODE=disabled $(BIN)/python -m pytest -q
 	$(BIN)/ruff check .
+	$(BIN)/mypy dvo
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
+	$(BIN)/mypy dvo
 
 bench: $(STAMP)
 	WANDB_MODE=disabled $(BIN)/python -m benchmarks

@@ -161,6 +161,7 @@ def salience(network: AdaptiveMemoryVO, frames: torch.Tensor, step: int | None =
     with torch.enable_grad():
         out = network(images)
         out.abs_vec[0, step - 1].mean().backward()
+    assert images.grad is not None  # the poses depend on the frames
     return images.grad[0].abs().amax(dim=1)
 
 

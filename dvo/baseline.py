@@ -258,11 +258,12 @@ class FeatureExtractor:
 
     def __init__(self, config: BaselineConfig) -> None:
         self.config = config
-        self._orb = cv2.ORB_create(nfeatures=config.features, edgeThreshold=config.patch_size,
+        # OpenCV's stubs list the factories as `cv2.ORB.create`, not their module-level aliases used here
+        self._orb = cv2.ORB_create(nfeatures=config.features, edgeThreshold=config.patch_size,  # type: ignore[attr-defined]
                                    patchSize=config.patch_size)
         self._fast = None
         if config.detector == "fast":
-            self._fast = cv2.FastFeatureDetector_create(threshold=config.fast_threshold)
+            self._fast = cv2.FastFeatureDetector_create(threshold=config.fast_threshold)  # type: ignore[attr-defined]
 
     def __call__(self, grey: np.ndarray) -> Features:
         """Features of a (H, W) uint8 frame."""
@@ -292,7 +293,7 @@ def _recover(E: np.ndarray, pts_a: np.ndarray, pts_b: np.ndarray, K: np.ndarray,
              max_depth: float) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     """Best decomposition over the 3x3 candidates stacked in E ((3k, 3)): (points in front and nearer than
     `max_depth` baselines, R, t, that E)."""
-    best = (-1, np.eye(3), np.zeros(3), E[:3])
+    best: tuple[int, np.ndarray, np.ndarray, np.ndarray] = (-1, np.eye(3), np.zeros(3), E[:3])
     for candidate in np.split(E, len(E) // 3):
         good, R, t, _, _ = cv2.recoverPose(candidate, pts_a, pts_b, K, distanceThresh=max_depth,
                                            mask=inlier_mask.copy())
@@ -335,7 +336,7 @@ def estimate_motion(a: Features, b: Features, K: np.ndarray, config: BaselineCon
         return PairMotion(Status.DEGENERATE, matches=n)
     E, mask = solved
     inliers = 0 if mask is None else int(mask.sum())
-    if E is None or E.shape[1:] != (3,) or inliers < config.min_inliers:
+    if E is None or mask is None or E.shape[1:] != (3,) or inliers < config.min_inliers:  # no mask: 0 inliers
         return PairMotion(Status.FEW_INLIERS, matches=n, inliers=inliers)
     good, R, t, E = _recover(E, pts_a, pts_b, K, mask, config.max_depth)
     if good < max(config.min_inliers, config.min_in_front * inliers):
@@ -359,10 +360,13 @@ def step_of(motion: PairMotion, last_good: PairMotion | None, policy: str, lengt
     pair's ground-truth `length`; `identity`, and a loss before any tracked pair, give no motion.
     """
     if motion.status is Status.ROTATION_ONLY and last_good is not None:
+        assert motion.R is not None and last_good.t is not None  # a measured motion has R and t
         return step_pose(motion.R, last_good.t, length)
     if motion.status in TRACKED:
+        assert motion.R is not None and motion.t is not None
         return step_pose(motion.R, motion.t, length)
     if policy == "constant_velocity" and last_good is not None:
+        assert last_good.R is not None and last_good.t is not None
         return step_pose(last_good.R, last_good.t, length)
     return np.eye(4)
 
@@ -453,6 +457,7 @@ def evaluate(result: BaselineResult, sequence: Sequence) -> dict:
     KITTI: drift `t_rel`, `r_rel` (nan without any 100 m segment) and ATE, no alignment (the scale is the
     ground truth's). TUM: ATE (SE(3)-aligned, as `evaluate_ate.py`) and RPE over 1 s.
     """
+    assert sequence.poses is not None  # `run_baseline`, which gave `result`, requires them
     gt = Trajectory(torch.from_numpy(sequence.poses), torch.from_numpy(np.asarray(sequence.timestamps)))
     est = trajectory_of(result)
     official = evaluate_kitti(gt, est) if result.dataset == "kitti" else evaluate_tum(gt, est)

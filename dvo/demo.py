@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import time
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
 from rich.table import Table
@@ -89,8 +90,8 @@ def main(argv: list[str]) -> int:
     lightning_main(["fit", *final, "--name", trained.name, "--model.init_args.init_from", str(pairs.root)])
     console.print("[bold]5/5[/] evaluating the trained network")
     lightning_main(["test", *final, "--name", trained.name, "--ckpt_path", str(trained.last_checkpoint)])
-    result = {"untrained": summary(read_results(untrained).get("test", {})),
-              "trained": summary(read_results(trained).get("test", {}))}
+    result: dict[str, Any] = {"untrained": summary(read_results(untrained).get("test", {})),
+                              "trained": summary(read_results(trained).get("test", {}))}
     console.print(_table(result["untrained"], result["trained"]))
     result["wall_s"] = round(time.perf_counter() - start, 1)
     write_json(trained.root / "demo.json", result)

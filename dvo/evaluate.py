@@ -52,6 +52,7 @@ ALIGNMENT_NOTE = {
 }
 
 Pairs = dict[str, tuple[Trajectory, Trajectory]]  # sequence -> (ground truth, estimate), numpy or torch (CPU)
+NumpyPairs = dict[str, tuple[Trajectory[np.ndarray], Trajectory[np.ndarray]]]  # as read from files
 
 
 class SequenceError(DataError):
@@ -185,8 +186,8 @@ def evaluate_tum_sequences(
             )
         scale, errors[name], _ = fit_estimate(name, est.positions[index_est], gt.positions[index_gt], align)
         scales[name] = np.array([scale])
-        rpe = rpe_errors(est.timestamps, est.poses, gt.timestamps, gt.poses, delta, scale)
-        rpe_rows[name] = (rpe.trans, rpe.rot)
+        sequence_rpe = rpe_errors(est.timestamps, est.poses, gt.timestamps, gt.poses, delta, scale)
+        rpe_rows[name] = (sequence_rpe.trans, sequence_rpe.rot)
     ate, rpe = ate_report(errors, scales if align in SCALED else None), rpe_report(rpe_rows)
     per_sequence = {name: {**ate["per_sequence"][name], **rpe["per_sequence"][name]} for name in sequences}
     pooled = {k: ate[k] for k in ("ate", "n_positions")} | {k: rpe[k] for k in ("rpe_trans", "rpe_rot", "n_pairs")}
@@ -204,7 +205,7 @@ def evaluate_tum(
     return evaluate_tum_sequences({SINGLE: (gt, est)}, align, max_dt, delta)["sequences"][SINGLE]
 
 
-def _read_pair(gt_path: Path, est_path: Path, fmt: str) -> tuple[Trajectory, Trajectory]:
+def _read_pair(gt_path: Path, est_path: Path, fmt: str) -> tuple[Trajectory[np.ndarray], Trajectory[np.ndarray]]:
     read = read_kitti if fmt == "kitti" else read_tum
     gt, est = read(gt_path), read(est_path)
     if fmt == "kitti" and len(gt) != len(est):
@@ -282,7 +283,7 @@ def _drift_notes(result: dict, directory: bool) -> list[str]:
 
 
 def _write_plots(
-    folder: Path, pairs: Pairs, result: dict, fmt: str, align: AlignMode, directory: bool, max_dt: float
+    folder: Path, pairs: NumpyPairs, result: dict, fmt: str, align: AlignMode, directory: bool, max_dt: float
 ) -> None:
     from dvo import plots  # matplotlib: only with --plots
 
@@ -292,6 +293,7 @@ def _write_plots(
         if fmt == "kitti":
             index_gt = index_est = np.arange(len(gt))
         else:
+            assert gt.timestamps is not None and est.timestamps is not None  # TUM files have them (evaluated above)
             index_gt, index_est = associate(gt.timestamps, est.timestamps, max_dt)
         scale, _, alignment = fit_estimate(name, est.positions[index_est], gt.positions[index_gt], align)
         aligned = alignment.apply_points(scale * est.positions)

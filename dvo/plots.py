@@ -6,6 +6,7 @@ Each function returns a matplotlib `Figure` (Agg backend, no display needed); `s
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -15,10 +16,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
+if TYPE_CHECKING:
+    import torch
+
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 
-def top_view(gt_positions: np.ndarray, est_positions: np.ndarray, plane: str = "xz", title: str = "") -> Figure:
+def top_view(gt_positions: np.ndarray | torch.Tensor, est_positions: np.ndarray | torch.Tensor, plane: str = "xz",
+             title: str = "") -> Figure:
     """Both trajectories projected on a plane (`xz` for KITTI's camera frame, `xy` for TUM).
 
     Args:

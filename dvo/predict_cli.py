@@ -180,7 +180,7 @@ def predict_reader(module: VOModule, reader: SequenceReader, seq_len: int | None
         done = a + len(frames)
         if done // RSS_EVERY > a // RSS_EVERY:
             samples[done] = rss_mb()
-        if progress is not None:
+        if progress is not None and task is not None:
             progress.update(task, completed=done, rss=f"{rss_mb():.0f} MiB")
     tail = stream.flush()
     poses += [] if tail is None else [tail]

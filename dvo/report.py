@@ -43,7 +43,7 @@ import math
 import statistics
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import lightning as L
 import numpy as np
@@ -70,6 +70,9 @@ from dvo.predict_cli import (
 from dvo.trajectory import Trajectory, read_kitti, read_tum
 from dvo.yamlfile import read_mapping
 
+if TYPE_CHECKING:
+    import torch
+
 LOST = "X"  # the paper's mark of a method that lost track
 MISSING = "-"
 AVG = "Avg"
@@ -81,7 +84,8 @@ SEED_SCALARS = ("memory_occupancy", "attention_entropy", "attention_entropy_unif
 MIN_STRETCH = 5  # frames: shorter lost runs of the baseline are not scored as stretches
 LEARNED_CORR = 0.8  # a cell whose Avg speed correlation is lower did not learn: left out of the seed means
 PLANE = {"kitti": "xz", "tum": "xy"}
-COLOURS = plots.plt.get_cmap("tab10").colors
+# tab10 is a ListedColormap (RGB tuples); matplotlib's stubs type get_cmap as the base Colormap
+COLOURS: tuple[tuple[float, float, float], ...] = plots.plt.get_cmap("tab10").colors  # type: ignore[attr-defined]
 
 
 @dataclass
@@ -324,8 +328,9 @@ def _paired(row: dict[str, Any], reference: list[Method], cells: list[Method]) -
         return
     sequences = sequences_of(cells + reference, metric)
     by_seed = {seed_of(m): average(m, metric, sequences) for m in reference if learned(m) is not False}
-    deltas = [value - by_seed[seed_of(m)] for m in cells if learned(m) is not False and seed_of(m) in by_seed
-              and isinstance(value := average(m, metric, sequences), float) and isinstance(by_seed[seed_of(m)], float)]
+    deltas = [value - paired for m in cells if learned(m) is not False and seed_of(m) in by_seed
+              and isinstance(value := average(m, metric, sequences), float)
+              and isinstance(paired := by_seed[seed_of(m)], float)]
     _mean_std(row, f"paired {metric}", deltas)
 
 
@@ -369,6 +374,7 @@ def stretch_tables(methods: list[Method], readers: list[SequenceReader]) -> list
         for name, reader in found.items():
             if (estimate := read_estimate(method, reader)) is None or not spans[name]:
                 continue
+            assert reader.poses is not None  # `found`: the readers with poses
             gt = relative_to_first(Trajectory(reader.poses, reader.timestamps)).as_numpy().poses
             for first, last in spans[name]:
                 error = stretch_error(estimate.as_numpy().poses, gt, first, last)
@@ -390,7 +396,7 @@ def stretch_tables(methods: list[Method], readers: list[SequenceReader]) -> list
     return [Table("stretches", title, summary), Table("stretch-errors", "Every lost stretch", rows)]
 
 
-def relative_to_first(trajectory: Trajectory) -> Trajectory:
+def relative_to_first(trajectory: Trajectory[torch.Tensor]) -> Trajectory[torch.Tensor]:
     """The trajectory expressed in the frame of its first pose (the origin of the predictions)."""
     return Trajectory(inverse(trajectory.poses[0]) @ trajectory.poses, trajectory.timestamps)
 
@@ -401,6 +407,7 @@ def splits_of(runs: list[Method]) -> dict[str, list[SequenceReader]]:
     by_data: dict[str, list[SequenceReader]] = {}
     out = {}
     for method in runs:
+        assert method.run is not None  # `runs`: the methods with a run
         raw = run_config(method.run.last_checkpoint)
         key = json.dumps(raw["data"], sort_keys=True)
         if key not in by_data:
@@ -425,6 +432,7 @@ def ensure_predictions(method: Method, readers: list[SequenceReader]) -> None:
     missing = [r for r in readers if not (method.trajectories / f"{r.name}.txt").is_file()]
     if not missing:
         return
+    assert method.run is not None  # called for runs only
     module = load_module(checkpoint_of(method.run))
     for reader in missing:
         prediction = predict_reader(module, reader)
@@ -433,15 +441,17 @@ def ensure_predictions(method: Method, readers: list[SequenceReader]) -> None:
 
 def write_attention(method: Method, reader: SequenceReader, folder: Path) -> dict[str, Path]:
     """The attention pictures of a run on `reader` (temporal, channel, salience of the first window)."""
+    assert method.run is not None  # called for runs only
     module = load_module(method.run.last_checkpoint)
     prediction = predict_reader(module, reader, attention=True)
+    assert prediction.attention is not None  # recorded with attention=True
     T = module.eval_seq_len
     window = reader.frames(range(min(T, len(reader)))).float() / PIXEL_MAX
     return attention.write_pictures(folder, prediction.attention.record, module.network, window,
                                     prefix=f"attention-{method.label}-")
 
 
-def read_estimate(method: Method, reader: SequenceReader) -> Trajectory | None:
+def read_estimate(method: Method, reader: SequenceReader) -> Trajectory[torch.Tensor] | None:
     """The method's trajectory of the sequence relative to its first frame, None if it has none."""
     path = method.trajectories / f"{reader.name}.txt"
     if not path.is_file():
@@ -467,7 +477,8 @@ def overlay(figures: dict[str, Figure], line: int) -> Figure:
     return base
 
 
-def trajectory_figure(gt: Trajectory, estimates: dict[str, Trajectory], dataset: str, title: str) -> Figure:
+def trajectory_figure(gt: Trajectory[torch.Tensor], estimates: dict[str, Trajectory[torch.Tensor]], dataset: str,
+                      title: str) -> Figure:
     figures = {label: plots.top_view(gt.positions, est.positions, PLANE[dataset], title)
                for label, est in estimates.items()}
     return overlay(figures, line=1)  # line 0 is the ground truth of each
@@ -475,7 +486,9 @@ def trajectory_figure(gt: Trajectory, estimates: dict[str, Trajectory], dataset:
 
 def write_plots(methods: list[Method], readers: list[SequenceReader], folder: Path) -> list[Path]:
     """Trajectories per sequence and pooled drift against length and speed, every method on each figure."""
-    paths, pairs = [], {m.label: {} for m in methods}
+    paths: list[Path] = []
+    pairs: dict[str, dict[str, tuple[Trajectory[torch.Tensor], Trajectory[torch.Tensor]]]]
+    pairs = {m.label: {} for m in methods}
     for reader in readers:
         if reader.poses is None:
             continue

@@ -23,28 +23,28 @@ __all__ = ["MAX_DT", "Trajectory", "associate", "read_kitti", "read_tum", "write
 _FLOAT_FORMAT = "%.17g"  # shortest format that round-trips every float64
 
 
-def _as_torch(trajectory: Trajectory) -> Trajectory:
+def _as_torch(trajectory: Trajectory[np.ndarray]) -> Trajectory[torch.Tensor]:
     stamps = None if trajectory.timestamps is None else torch.from_numpy(trajectory.timestamps)
     return Trajectory(torch.from_numpy(trajectory.poses), stamps)
 
 
-def read_kitti(path: str | Path) -> Trajectory:
+def read_kitti(path: str | Path) -> Trajectory[torch.Tensor]:
     """`dvo.core.trajectory.read_kitti` with (N, 4, 4) float64 tensor poses."""
     return _as_torch(files.read_kitti(path))
 
 
-def read_tum(path: str | Path) -> Trajectory:
+def read_tum(path: str | Path) -> Trajectory[torch.Tensor]:
     """`dvo.core.trajectory.read_tum` with float64 tensors: (N, 4, 4) poses, (N,) timestamps."""
     return _as_torch(files.read_tum(path))
 
 
-def write_kitti(path: str | Path, trajectory: Trajectory) -> None:
+def write_kitti(path: str | Path, trajectory: Trajectory[torch.Tensor]) -> None:
     """Write the poses as a KITTI pose file (3x4 row-major per line)."""
     rows = trajectory.poses[:, :3, :].reshape(-1, KITTI_COLUMNS).double().numpy()
     np.savetxt(path, rows, fmt=_FLOAT_FORMAT)
 
 
-def write_tum(path: str | Path, trajectory: Trajectory) -> None:
+def write_tum(path: str | Path, trajectory: Trajectory[torch.Tensor]) -> None:
     """Write a TUM trajectory file (`timestamp tx ty tz qx qy qz qw`, one header comment)."""
     if trajectory.timestamps is None:
         raise ValueError("a TUM file needs timestamps")

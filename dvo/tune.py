@@ -39,7 +39,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import optuna
 import sqlalchemy
@@ -51,7 +51,8 @@ from dvo.runner import RunSpec, check_options, execute, read_run_file
 # Keys of each kind of search-space entry besides `type`: (required, optional).
 _ENTRY_KEYS = {"float": (("low", "high"), ("log",)), "int": (("low", "high"), ("log",)),
                "categorical": (("choices",), ())}
-SEARCH_KEYS = {"name": str, "configs": list, "args": list, "metric": str, "direction": str, "space": dict}
+SEARCH_KEYS: dict[str, type] = {"name": str, "configs": list, "args": list, "metric": str, "direction": str,
+                                "space": dict}
 
 
 def _suggest(trial: optuna.Trial, key: str, spec: dict[str, Any]) -> Any:
@@ -102,7 +103,7 @@ class Search:
     configs: list[str]
     space: dict[str, dict[str, Any]]
     metric: str = "val/t_rel"
-    direction: str = "minimize"
+    direction: Literal["minimize", "maximize"] = "minimize"
     args: list[str] = field(default_factory=list)
 
     @classmethod

@@ -16,7 +16,7 @@ import io
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Generic, TypeVar
 
 import numpy as np
 
@@ -26,7 +26,8 @@ from dvo.errors import DataError, FormatError
 if TYPE_CHECKING:
     import torch
 
-    Array = np.ndarray | torch.Tensor
+# The array type of a trajectory: numpy here, torch tensors in `dvo.trajectory` (a forward reference: no torch import)
+Array = TypeVar("Array", np.ndarray, "torch.Tensor")
 
 KITTI_COLUMNS = 12
 TUM_COLUMNS = 8
@@ -34,7 +35,7 @@ ROTATION_TOLERANCE = 1e-2  # largest |R^T R - I| entry, |det R - 1| or |‖q‖ 
 
 
 @dataclass
-class Trajectory:
+class Trajectory(Generic[Array]):
     """Poses of one sequence, as numpy arrays (`dvo.core` readers) or torch tensors (`dvo.trajectory`).
 
     Attributes:
@@ -59,7 +60,7 @@ class Trajectory:
         """(N, 3) camera centres in the world frame."""
         return self.poses[:, :3, 3]
 
-    def as_numpy(self) -> Trajectory:
+    def as_numpy(self) -> Trajectory[np.ndarray]:
         """The same trajectory as float64 numpy arrays (CPU tensors are converted)."""
         stamps = None if self.timestamps is None else np.asarray(self.timestamps, dtype=np.float64)
         return Trajectory(np.asarray(self.poses, dtype=np.float64), stamps)
@@ -102,7 +103,7 @@ class _Rows:
     comments: bool
     values: np.ndarray
 
-    def check(self, ok: np.ndarray, message: str, rows: np.ndarray | None = None) -> None:
+    def check(self, ok: np.ndarray | np.bool_, message: str, rows: np.ndarray | None = None) -> None:
         """Raise a FormatError at the line of the first False in `ok`, of the data rows `rows` (default all)."""
         if ok.all():
             return
@@ -159,7 +160,7 @@ def _is_number(field: str) -> bool:
     return True
 
 
-def read_kitti(path: str | Path) -> Trajectory:
+def read_kitti(path: str | Path) -> Trajectory[np.ndarray]:
     """Read a KITTI odometry pose file (12 numbers per line, 3x4 row-major `T_w_c`) into numpy arrays.
 
     The rotation blocks are kept as stored (the devkit evaluates the raw matrices); one that is
@@ -173,7 +174,7 @@ def read_kitti(path: str | Path) -> Trajectory:
     return Trajectory(make_pose(top[:, :, :3], top[:, :, 3]))
 
 
-def read_tum(path: str | Path) -> Trajectory:
+def read_tum(path: str | Path) -> Trajectory[np.ndarray]:
     """Read a TUM trajectory file (`timestamp tx ty tz qx qy qz qw`, `#` comments) into numpy arrays.
 
     Timestamps must not decrease; of lines with the same timestamp the last is kept (with a warning),

@@ -27,7 +27,7 @@ import os
 import shutil
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import lightning as L
 import torch
@@ -151,7 +151,7 @@ class VODataModule(SequenceDataModule):
         if image_size and (len(image_size) != 2 or min(image_size) < 1):
             raise ConfigError(f"image_size must be [H, W] with positive sizes, got {image_size}")
         self.splits = {"train": list(train_sequences), "val": list(val_sequences), "test": list(test_sequences)}
-        self.image_size = tuple(image_size) if image_size else None
+        self.image_size = (image_size[0], image_size[1]) if image_size else None
         self.seq_len, self.stride, self.skips = seq_len, stride, list(skips or [1])
         self.batch_size, self.num_workers, self.frame_step = batch_size, num_workers, frame_step
         self.cache = FrameCache(cache_dir) if cache_dir is not None else None
@@ -162,7 +162,7 @@ class VODataModule(SequenceDataModule):
         raise NotImplementedError
 
     def _reader(self, sequence: Sequence) -> SequenceReader:
-        size = self.image_size or tuple(sequence.native_size)
+        size = self.image_size or cast("tuple[int, int]", tuple(sequence.native_size))
         return self.cache.reader(sequence, size) if self.cache is not None else SequenceReader(sequence, size)
 
     def sequences(self, split: str) -> list[SequenceReader]:
@@ -322,8 +322,10 @@ class SyntheticDataModule(VODataModule):
 
     def _render(self, prefix: str) -> Path:
         count, frames, seed, textureless = self.datasets[prefix]
+        size = self.image_size
+        assert size is not None  # a synthetic dataset always has a size (its folder names it)
         return render_once(self.folders[prefix], lambda out: generate(
-            out, self.layout, count, frames, self.image_size, seed, self.motion, textureless))
+            out, self.layout, count, frames, size, seed, self.motion, textureless))
 
     def read_sequence(self, name: str) -> Sequence:
         prefix = TEST_PREFIX if name.startswith(TEST_PREFIX) else ""
@@ -473,7 +475,8 @@ class SyntheticFlowDataModule(ChairsDataModule):
         size = list(SYNTH_IMAGE_SIZE if image_size is None else image_size)
         folder = Path(root) / f"flow-{motion}-{pairs}-{size[0]}x{size[1]}-seed{seed}-gap{gap}"
         super().__init__(str(folder), batch_size, num_workers)
-        self.pairs, self.size, self.seed, self.motion, self.gap = pairs, tuple(size), seed, motion, gap
+        self.pairs, self.seed, self.motion, self.gap = pairs, seed, motion, gap
+        self.size = cast("tuple[int, int]", tuple(size))
 
     def prepare_data(self) -> None:
         """Render the pairs unless they are complete already."""

@@ -86,11 +86,13 @@ class EpochSampler(Sampler[int]):
 class ResumableDataLoader(DataLoader):
     """A DataLoader over an `EpochSampler` whose position within the epoch is saved in checkpoints."""
 
+    sampler: EpochSampler
+
     def __init__(self, dataset: Dataset, sampler: EpochSampler, **kwargs: Any) -> None:
         super().__init__(dataset, sampler=sampler, **kwargs)
         self._consumed = 0
 
-    def __iter__(self) -> Iterator[Any]:
+    def __iter__(self) -> Iterator[Any]:  # type: ignore[override]  # yields the batches, not a worker iterator
         self._consumed = 0 if self.sampler._skip == 0 else self._consumed
         for batch in super().__iter__():
             self._consumed += 1

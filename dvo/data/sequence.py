@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import torch
@@ -81,7 +82,7 @@ class SequenceReader:
         of decoding; opened lazily in each process, so DataLoader workers share the pages."""
         self.sequence = sequence
         self.name, self.dataset = sequence.name, sequence.dataset
-        self.size = tuple(size) if size is not None else tuple(sequence.native_size)
+        self.size = cast("tuple[int, int]", tuple(size) if size is not None else tuple(sequence.native_size))
         self.cache_file = cache_file
         self._cached: np.ndarray | None = None
         self.timestamps = torch.from_numpy(np.asarray(sequence.timestamps, dtype=np.float64))
@@ -93,6 +94,7 @@ class SequenceReader:
         return {**self.__dict__, "_cached": None}
 
     def _cache(self) -> np.ndarray:
+        assert self.cache_file is not None  # only called with a cache file
         if self._cached is None:
             try:
                 frames = np.load(self.cache_file, mmap_mode="r")

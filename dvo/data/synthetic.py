@@ -329,7 +329,7 @@ def street_scene(poses: np.ndarray, rng: np.random.Generator, seed: int) -> Scen
     middle = (lo + hi) / 2
     ground = ((middle[0], CAMERA_HEIGHT + 0.5, middle[2]), ((hi - lo)[0] / 2, 0.5, (hi - lo)[2] / 2), 0.0,
               (0.45, 0.45, 0.42), False)
-    boxes = [ground]
+    boxes: list[tuple] = [ground]
     arc = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=-1))])
     for s in np.arange(0, arc[-1] + 1e-9, 9.0):
         i = int(np.searchsorted(arc, s))
@@ -355,7 +355,7 @@ def room_scene(poses: np.ndarray, rng: np.random.Generator, seed: int, n_boxes: 
     path = poses[:, :3, 3]
     lo, hi = path.min(0) - np.array([2.5, 1.2, 2.5]), path.max(0) + np.array([2.5, 1.2, 2.5])
     room = ((lo + hi) / 2, (hi - lo) / 2, 0.0, (0.8, 0.75, 0.65), True)
-    boxes = [room]
+    boxes: list[tuple] = [room]
     for _ in range(4 * n_boxes):
         if len(boxes) > n_boxes:
             break
@@ -538,7 +538,7 @@ def _flow_target(depth: torch.Tensor, K: torch.Tensor, T_1_2: torch.Tensor) -> t
     return positions.T.reshape(2, H, W), depth_2.reshape(H, W)
 
 
-def _pixel_grid(size: tuple[int, int]) -> torch.Tensor:
+def _pixel_grid(size: tuple[int, int] | torch.Size) -> torch.Tensor:
     """(2, H, W) float64 (u, v) of the pixel centres."""
     H, W = size
     v, u = torch.meshgrid(torch.arange(H, dtype=torch.float64), torch.arange(W, dtype=torch.float64), indexing="ij")

@@ -74,7 +74,8 @@ def read_frame_list(path: Path) -> tuple[np.ndarray, list[Path]]:
     """`rgb.txt` -> (N,) float64 stamps and the N image paths (relative to the file's folder)."""
     if not path.is_file():
         raise DataError(f"{path}: frame list is missing")
-    stamps, frames = [], []
+    stamps: list[float] = []
+    frames: list[Path] = []
     for number, line in enumerate(path.read_text().splitlines(), start=1):
         fields = line.split()
         if not fields or fields[0].startswith("#"):
@@ -132,6 +133,7 @@ def read_sequence(folder: str | Path, missing_gt: str = "drop", max_dt: float = 
     if not gt_file.is_file():
         raise DataError(f"{gt_file}: ground truth is missing")
     gt = read_tum(gt_file)
+    assert gt.timestamps is not None  # a TUM file always has them
     index_gt, index_frame = associate(gt.timestamps, torch.from_numpy(stamps), max_dt)
     matched = np.zeros(len(frames), dtype=bool)
     matched[index_frame.numpy()] = True

@@ -61,6 +61,7 @@ class WindowDataset(torch.utils.data.Dataset):
     def __getitem__(self, index: int) -> dict:
         r, start, skip = self.windows[index]
         reader = self.readers[r]
+        assert reader.poses is not None  # checked in __init__
         frames = torch.arange(start, start + window_span(self.seq_len, skip), skip)
         T_w_c = reader.poses[frames]
         poses = inverse(T_w_c[0]) @ T_w_c

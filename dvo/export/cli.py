@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import torch
@@ -75,9 +76,9 @@ def export_checkpoint(ckpt: str | Path, fmt: ExportFormat | str, out: str | Path
         raise ConfigError(f"{ckpt}: the run does not record its image size (data.init_args.image_size): pass --size")
     step = WindowStep(module.network, export_thresholds(module, dataset))
     window = seq_len or module.eval_seq_len
-    metadata = ExportMetadata(format_version=FORMAT_VERSION, image_size=tuple(size), window=window, stride=window - 1,
-                              mode=module.network.mode.value, thresholds=step.thresholds, source=str(ckpt),
-                              dvo_version=dvo.__version__)
+    metadata = ExportMetadata(format_version=FORMAT_VERSION, image_size=cast("tuple[int, int]", tuple(size)),
+                              window=window, stride=window - 1, mode=module.network.mode.value,
+                              thresholds=step.thresholds, source=str(ckpt), dvo_version=dvo.__version__)
     return write_program(step, metadata, out, fmt), metadata, step
 
 

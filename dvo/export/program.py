@@ -84,6 +84,7 @@ def _write_onnx(step: WindowStep, example: torch.Tensor, metadata: ExportMetadat
     logging.getLogger(ONNX_REGISTRY_LOGGER).setLevel(logging.ERROR)  # torchvision is not needed here
     program = torch.onnx.export(step, (example,), dynamo=True, opset_version=ONNX_OPSET, input_names=[INPUT_NAME],
                                 output_names=[OUTPUT_NAME], verbose=False)
+    assert program is not None  # the dynamo exporter always returns its program
     program.model.metadata_props[METADATA_KEY] = metadata.to_json()
     program.save(path)
 

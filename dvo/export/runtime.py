@@ -176,7 +176,7 @@ def run_exported(path: str | Path, frames: Iterable[np.ndarray], providers: Sequ
         (N, 4, 4) float64 camera-to-world poses, frame 0 the identity.
     """
     stream = ExportedStream(load_exported(path, providers))
-    poses = [stream.push(frame) for frame in frames]
-    poses.append(stream.flush())
-    poses = [p for p in poses if p is not None]
+    pushed = [stream.push(frame) for frame in frames]
+    pushed.append(stream.flush())
+    poses = [p for p in pushed if p is not None]
     return np.concatenate(poses).astype(np.float64) if poses else np.zeros((0, 4, 4))

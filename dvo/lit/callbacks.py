@@ -16,7 +16,7 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import lightning as L
 import torch
@@ -28,6 +28,9 @@ from lightning.pytorch.utilities.exceptions import SIGTERMException
 from dvo.jsonfile import write_json
 from dvo.lit.evaluation import evaluate_sequences
 from dvo.model.network import Mode
+
+if TYPE_CHECKING:
+    from dvo.lit.vo_module import VOModule
 
 
 def _split_metrics(trainer: L.Trainer, prefix: str) -> dict[str, float]:
@@ -198,7 +201,7 @@ class _SweepCallback(L.Callback):
             return
         rows = []
         for label, options in self.settings(pl_module):
-            metrics = evaluate_sequences(pl_module, trainer.val_dataloaders, **options)
+            metrics = evaluate_sequences(cast("VOModule", pl_module), trainer.val_dataloaders, **options)
             rows.append((label, metrics))
             pl_module.log_dict({f"{self.table_name}/{label}/{k}": v for k, v in metrics.items()}, sync_dist=False)
         columns = sorted({k for _, m in rows for k in m})

@@ -16,9 +16,8 @@ from __future__ import annotations
 import warnings
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager, nullcontext
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import lightning as L
 import torch
 from torch import nn
 
@@ -28,6 +27,9 @@ from dvo.metrics.kitti import KittiDrift
 from dvo.metrics.motion import MotionCorrelation, is_constant, motion_diagnostics
 from dvo.metrics.tum import RelativePoseError
 from dvo.model.network import AdaptiveMemoryVO, Mode
+
+if TYPE_CHECKING:
+    from dvo.lit.vo_module import VOModule  # which imports this module
 
 
 class SequenceMetrics(nn.Module):
@@ -107,7 +109,7 @@ def ablated(network: AdaptiveMemoryVO, mode: str) -> Iterator[None]:
 
 @torch.no_grad()
 def evaluate_sequences(
-    module: L.LightningModule,
+    module: VOModule,
     dataloaders: Iterable[Any] | Any,
     seq_len: int | None = None,
     ablation: str | None = None,

@@ -6,7 +6,7 @@ runs/<name>/checkpoints/last.ckpt` (`dvo.model.encoder.load_flownet_weights` rea
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import lightning as L
 import torch
@@ -15,6 +15,9 @@ from dvo.lit.optim import OptimConfig
 from dvo.metrics.flow import FlowEPE
 from dvo.model.flownet import FlowNetS
 from dvo.model.losses import multiscale_epe
+
+if TYPE_CHECKING:
+    from lightning.pytorch.utilities.types import OptimizerLRSchedulerConfig
 
 
 def _pairs(images: torch.Tensor) -> torch.Tensor:
@@ -55,5 +58,5 @@ class FlowModule(L.LightningModule):
         self.val_epe.update(self.network.flow(_pairs(batch["images"])), batch["flow"])
         self.log("val/epe", self.val_epe, prog_bar=True, batch_size=batch["images"].shape[0])
 
-    def configure_optimizers(self) -> dict[str, Any]:
+    def configure_optimizers(self) -> OptimizerLRSchedulerConfig:
         return self.optim.build([{"params": list(self.parameters())}], self.trainer.max_steps)

@@ -13,11 +13,14 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import Enum
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import torch
 
 from dvo.errors import ConfigError
+
+if TYPE_CHECKING:
+    from lightning.pytorch.utilities.types import OptimizerLRSchedulerConfig
 
 
 class Optimizer(str, Enum):
@@ -73,11 +76,12 @@ class OptimConfig:
         cosine = self.min_lr_ratio + (1 - self.min_lr_ratio) * 0.5 * (1 + math.cos(math.pi * progress))
         return warmup * cosine
 
-    def build(self, groups: Iterable[dict[str, Any]], total_steps: int) -> dict[str, Any]:
+    def build(self, groups: Iterable[dict[str, Any]], total_steps: int) -> OptimizerLRSchedulerConfig:
         """`configure_optimizers` output: the optimiser over parameter `groups` (each may carry an `lr_scale`
         on `lr`) and a per-step LambdaLR."""
         groups = [{**g, "lr": self.lr * g.pop("lr_scale", 1.0)} for g in map(dict, groups)]
         kind = torch.optim.AdamW if Optimizer(self.optimizer) is Optimizer.ADAMW else torch.optim.Adam
-        optimizer = kind(groups, lr=self.lr, betas=tuple(self.betas), weight_decay=self.weight_decay)
+        betas = cast("tuple[float, float]", tuple(self.betas))  # a list where the config came from YAML
+        optimizer = kind(groups, lr=self.lr, betas=betas, weight_decay=self.weight_decay)
         schedule = torch.optim.lr_scheduler.LambdaLR(optimizer, lambda step: self.factor(step, total_steps))
         return {"optimizer": optimizer, "lr_scheduler": {"scheduler": schedule, "interval": "step"}}

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import lightning as L
 import torch
@@ -28,6 +28,9 @@ from dvo.model.losses import LossKind, LossWeights, Penalty, standardized_loss, 
 from dvo.model.network import AdaptiveMemoryVO, VOOutput, choice
 from dvo.model.streaming import StreamingVO
 from dvo.plots import save, top_view
+
+if TYPE_CHECKING:
+    from lightning.pytorch.utilities.types import OptimizerLRSchedulerConfig
 
 # The paper's rotation weight k of L_local and L_global per dataset (Section 4.1).
 PAPER_ROTATION_WEIGHT = {"kitti": 100.0, "tum": 1.0}
@@ -143,8 +146,8 @@ class VOModule(L.LightningModule):
     @property
     def eval_seq_len(self) -> int:
         """Window length of the sequence evaluation (see `eval_seq_len` in the class docstring)."""
-        if self.hparams.eval_seq_len is not None:
-            return self.hparams.eval_seq_len
+        if self.hparams["eval_seq_len"] is not None:
+            return self.hparams["eval_seq_len"]
         datamodule = getattr(self._trainer, "datamodule", None) if self._trainer is not None else None
         return getattr(datamodule, "seq_len", PAPER_SEQ_LEN)
 
@@ -154,13 +157,13 @@ class VOModule(L.LightningModule):
 
         The statistics are fitted when they are not yet (a run from scratch, or an evaluation of an
         untrained network); a checkpoint loaded afterwards (resume, `--ckpt_path`) brings its own."""
-        if stage == "fit" and self.hparams.init_from:
-            loaded = set(load_network_weights(self.network, self.hparams.init_from))
+        if stage == "fit" and self.hparams["init_from"]:
+            loaded = set(load_network_weights(self.network, self.hparams["init_from"]))
             self._initialised = {f"network.{n}" for n, _ in self.network.named_parameters() if n in loaded}
         stats = self.network.stats
         untrained = stage == "fit" or self.trainer.ckpt_path is None
-        if self.hparams.standardize and not bool(stats.fitted) and untrained:
-            datamodule = self.trainer.datamodule
+        if self.hparams["standardize"] and not bool(stats.fitted) and untrained:
+            datamodule = self.trainer.datamodule  # type: ignore[attr-defined]  # set by Lightning, not declared
             readers = datamodule.sequences("train")
             stats.fit([r.poses for r in readers if r.poses is not None], getattr(datamodule, "skips", [1]))
         if stage == "fit" and self.trainer.is_global_zero:
@@ -228,9 +231,13 @@ class VOModule(L.LightningModule):
     def _sequence_step(self, batch: dict[str, Any], split: str) -> None:
         """One whole sequence: images (1,N,3,H,W), poses (1,N,4,4), timestamps (1,N)."""
         est = self.predict_sequence(batch["images"][0], dataset=batch["dataset"][0])
-        self.metrics[split].update(
+        self._metrics(split).update(
             est, batch["poses"][0], batch["timestamps"][0], sequence=batch["sequence"][0], dataset=batch["dataset"][0]
         )
+
+    def _metrics(self, split: str) -> SequenceMetrics:
+        """The trajectory metrics of `split` ("val" or "test")."""
+        return cast(SequenceMetrics, self.metrics[split])
 
     def validation_step(self, batch: dict[str, Any], batch_idx: int) -> None:
         self._sequence_step(batch, "val")
@@ -254,13 +261,13 @@ class VOModule(L.LightningModule):
         return self.trainer.strategy.reduce(sums.to(self.device), reduce_op="sum").cpu()
 
     def _log_metrics(self, split: str) -> None:
-        values = self.metrics[split].compute()
+        values = self._metrics(split).compute()
         distributed = self._trainer is not None and self.trainer.world_size > 1
         values.update(self._memory_usage.compute(self._sum_over_ranks if distributed else None))
         self._memory_usage.reset()
         self.log_dict({f"{split}/{k}": v for k, v in values.items()}, sync_dist=False)
         self._plot_trajectories(split)
-        self.metrics[split].reset()
+        self._metrics(split).reset()
 
     def _plot_trajectories(self, split: str) -> None:
         """Top views of this rank's sequences: `plots/<split>-<seq>.png` in the run directory (the last
@@ -268,7 +275,7 @@ class VOModule(L.LightningModule):
         if self._trainer is None or self.trainer.sanity_checking:
             return
         folder = Path(self.trainer.default_root_dir) / "plots"
-        for sequence, (est, gt) in self.metrics[split].trajectories.items():
+        for sequence, (est, gt) in self._metrics(split).trajectories.items():
             title = f"{split} {sequence}" + (f", step {self.global_step}" if split == "val" else "")
             figure = top_view(gt[:, :3, 3], est[:, :3, 3], title=title)
             path = save(figure, folder / f"{split}-{sequence}.png")
@@ -282,10 +289,11 @@ class VOModule(L.LightningModule):
     def on_test_epoch_end(self) -> None:
         self._log_metrics("test")
 
-    def configure_optimizers(self) -> dict[str, Any]:
+    def configure_optimizers(self) -> OptimizerLRSchedulerConfig:
         """The optimiser over two groups: tensors from `init_from` (lr times `init_lr_scale`) and the rest."""
         named = list(self.named_parameters())
-        groups = [{"params": [p for n, p in named if n in self._initialised], "lr_scale": self.hparams.init_lr_scale},
+        groups = [{"params": [p for n, p in named if n in self._initialised],
+                   "lr_scale": self.hparams["init_lr_scale"]},
                   {"params": [p for n, p in named if n not in self._initialised]}]
         total = self.trainer.max_steps if self.trainer.max_steps > 0 else int(self.trainer.estimated_stepping_batches)
         return self.optim.build([g for g in groups if g["params"]], total)

@@ -25,6 +25,8 @@ class FlowEPE(Metric):
     """Mean end-point error over valid pixels, pooled over all batches (and DDP ranks by sum)."""
 
     full_state_update = False
+    epe_sum: torch.Tensor
+    n_pixels: torch.Tensor
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)

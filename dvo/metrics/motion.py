@@ -35,5 +35,5 @@ class MotionCorrelation(SequenceMetric):
         self._append(sequence, {"speed_est": speed_est, "speed_gt": speed_gt, "yaw_est": yaw_est, "yaw_gt": yaw_gt})
 
     def compute(self) -> dict:
-        return motion_report({name: tuple(rows[k] for k in self.ROWS) for name, (rows, _) in
-                              self._by_sequence().items()})
+        return motion_report({name: (rows["speed_est"], rows["speed_gt"], rows["yaw_est"], rows["yaw_gt"])
+                              for name, (rows, _) in self._by_sequence().items()})

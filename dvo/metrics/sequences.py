@@ -32,6 +32,8 @@ class SequenceMetric(Metric):
     ROWS: tuple[str, ...] = ()
     UPDATES: tuple[str, ...] = ()
     full_state_update = False
+    counts: list[torch.Tensor]  # list states (one tensor after a DDP gather, which `_cat` takes too)
+    names: list[torch.Tensor]
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -46,8 +48,8 @@ class SequenceMetric(Metric):
             raise ValueError(f"expected rows {self.ROWS} of one length and values {self.UPDATES}")
         for key, value in rows.items():
             getattr(self, key).append(torch.as_tensor(value, dtype=torch.float64).reshape(-1).to(self.device))
-        for key, value in values.items():
-            getattr(self, key).append(torch.tensor([float(value)], dtype=torch.float64, device=self.device))
+        for key, number in values.items():
+            getattr(self, key).append(torch.tensor([float(number)], dtype=torch.float64, device=self.device))
         self.counts.append(torch.tensor([float(n.pop())], dtype=torch.float64, device=self.device))
         code = [*sequence.encode(), 0]
         self.names.append(torch.tensor(code, dtype=torch.float64, device=self.device))

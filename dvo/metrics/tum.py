@@ -35,8 +35,8 @@ class RelativePoseError(SequenceMetric):
         sequence: str = "",
         scale: float = 1.0,
     ) -> None:
-        arrays = (to_numpy(x) for x in (est_stamps, est_poses, gt_stamps, gt_poses))
-        e = rpe_errors(*arrays, self.delta, scale)
+        est_t, est_T, gt_t, gt_T = (to_numpy(x) for x in (est_stamps, est_poses, gt_stamps, gt_poses))
+        e = rpe_errors(est_t, est_T, gt_t, gt_T, self.delta, scale)
         self._append(sequence, {"trans": e.trans, "rot": e.rot})
 
     def compute(self) -> dict:

@@ -31,6 +31,7 @@ class ConvLSTMCell(nn.Module):
             in_channels + hidden_channels, GATES * hidden_channels, kernel_size, padding=kernel_size // 2
         )
         init_msra(self)
+        assert self.gates.bias is not None  # nn.Conv2d's default bias=True
         with torch.no_grad():
             self.gates.bias[hidden_channels : 2 * hidden_channels].fill_(FORGET_BIAS)
 

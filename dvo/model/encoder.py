@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import torch
 from torch import nn
@@ -61,6 +62,8 @@ class FlowNetEncoder(nn.Module):
         batch_norm: FlowNetS-BN layers (convs without bias followed by BatchNorm2d).
     """
 
+    mean: torch.Tensor  # (1, 6, 1, 1) buffer
+
     def __init__(self, width: float = 1.0, batch_norm: bool = False) -> None:
         super().__init__()
         for name, c_in, c_out, k, s in FLOWNET_LAYERS:
@@ -74,7 +77,7 @@ class FlowNetEncoder(nn.Module):
     def use_channels_last(self) -> FlowNetEncoder:
         """Weights and activations in channels-last (NHWC) memory format from now on; returns self."""
         self.memory_format = torch.channels_last
-        return self.to(memory_format=torch.channels_last)
+        return self.to(memory_format=torch.channels_last)  # type: ignore[call-overload]  # torch's stub lacks it
 
     def pyramid(self, pairs: torch.Tensor) -> list[torch.Tensor]:
         """Features of conv2, conv3_1, conv4_1, conv5_1, conv6 (finest first).
@@ -129,10 +132,8 @@ def load_flownet_weights(encoder: FlowNetEncoder, source: str | Path | Mapping[s
         WeightsError: keys missing, unexpected, or of the wrong shape.
     """
     name = str(source) if isinstance(source, str | Path) else "state dict"
-    if isinstance(source, str | Path):
-        source = load_foreign_checkpoint(source)
-    state = source.get("state_dict", source)
-    state = _encoder_keys(state)
+    checkpoint: Mapping[str, Any] = load_foreign_checkpoint(source) if isinstance(source, str | Path) else source
+    state = _encoder_keys(checkpoint.get("state_dict", checkpoint))
     own = encoder.state_dict()
     differences = state_differences(own, state)
     missing = [k for k in differences.missing if not k.endswith("num_batches_tracked")]

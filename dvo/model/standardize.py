@@ -50,6 +50,12 @@ class PoseStats(nn.Module):
     Buffers: `rel_mean`, `rel_std` (6,); `abs_mean`, `abs_std` (ABS_STEPS, 6); `fitted` (bool scalar).
     """
 
+    rel_mean: torch.Tensor
+    rel_std: torch.Tensor
+    abs_mean: torch.Tensor
+    abs_std: torch.Tensor
+    fitted: torch.Tensor
+
     def __init__(self) -> None:
         super().__init__()
         self.register_buffer("rel_mean", torch.zeros(POSE_DIM))

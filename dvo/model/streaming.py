@@ -111,6 +111,7 @@ class StreamingVO:
     def _run_window(self, a: int, length: int) -> torch.Tensor:
         """Run the window of `length` frames starting at frame a; emit its frames not emitted yet."""
         steps = torch.arange(a, a + length - 1) % (self.window - 1)  # ring slots of pairs a+1 .. a+length-1
+        assert self._X is not None  # a window runs once a pair was pushed
         out = self.model.forward_features(self._X[steps][None], thresholds=self.thresholds)
         T_w_a = self._T_w[a % self.window].to(out.abs_poses.device)
         new = torch.arange(self._emitted, a + length)

@@ -93,9 +93,10 @@ class Tracking(nn.Module):
             O (B, T-1, C, h, w), the outputs O_t (= the hidden states h_t that the memory stores), and
             z_rel (B, T-1, 6), the standardised relative pose vectors of P_{t-1,t}.
         """
-        O, state = [], None
+        outputs: list[torch.Tensor] = []
+        state = None
         for X_t in X.unbind(1):
             O_t, state = self.U(X_t, state)
-            O.append(O_t)
-        O = torch.stack(O, 1)
+            outputs.append(O_t)
+        O = torch.stack(outputs, 1)
         return O, self.se3(O.flatten(0, 1)).unflatten(0, O.shape[:2])
