@@ -13,11 +13,16 @@ Two 6-vector parametrisations are provided (see docs/architecture.md):
 * the **twist** `xi = (rho, omega)` of the Lie algebra se(3), `T = exp(xi^)` with translation
   `V(omega) @ rho` (`se3_exp` / `se3_log`).
 
-Why not kornia's `So3.exp` / `Se3.exp`: they work on `(B, 3)` batches only and have no explicit
-small-angle branch (Rodrigues' coefficients `sin(theta)/theta` and `(1 - cos(theta))/theta^2` are
-0/0 at theta = 0). Here every coefficient switches to its Taylor series below `_SMALL_ANGLE`, so values
-and gradients stay finite at and near zero rotation (tests run `gradcheck` there). kornia is used for
-the quaternion conversions, where its implementation (Shepperd's method) is correct for every rotation.
+Why not kornia's `So3` / `Se3` (0.9.2): they are as exact and take any leading shape, but slower at the
+network's sizes. Measured side by side (`python -m benchmarks geometry`, float32, one CPU thread): kornia
+takes 2.2x (so3_exp), 2.1x (se3_exp), 1.9x (so3_log) and 1.8x (se3_log) our time on the 40 motions of a
+training batch, 1.6x / 1.6x / 1.0x / 1.2x on 4,500 poses; exp agrees to float32 rounding everywhere (random
+angles, 1e-7 rad, pi - 1e-4). kornia's log (through quaternions) is the more precise within about 0.1 rad of
+pi in float32: 3.9e-7 against our 1.9e-5 rad at pi - 3e-3, where arccos is ill-conditioned just outside our
+near-pi branch; relative motions between frames are far from pi. Every coefficient here switches to its
+Taylor series below `_SMALL_ANGLE`, so values and gradients stay finite at and near zero rotation (tests run
+`gradcheck` there). kornia is used for the quaternion conversions, where its implementation (Shepperd's
+method) is correct for every rotation.
 """
 
 from __future__ import annotations
