@@ -26,8 +26,7 @@ from rich.table import Table
 
 from dvo.jsonfile import without_nan, write_json
 from dvo.lit.cli import lightning_main
-from dvo.lit.run import RunDir
-from dvo.runner import read_results
+from dvo.lit.run import RunDir, RunResults
 
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 CONF = CONF_DIR / "demo.yaml"
@@ -90,8 +89,8 @@ def main(argv: list[str]) -> int:
     lightning_main(["fit", *final, "--name", trained.name, "--model.init_args.init_from", str(pairs.root)])
     console.print("[bold]5/5[/] evaluating the trained network")
     lightning_main(["test", *final, "--name", trained.name, "--ckpt_path", str(trained.last_checkpoint)])
-    result: dict[str, Any] = {"untrained": summary(read_results(untrained).get("test", {})),
-                              "trained": summary(read_results(trained).get("test", {}))}
+    result: dict[str, Any] = {"untrained": summary(RunResults.read(untrained).test),
+                              "trained": summary(RunResults.read(trained).test)}
     console.print(_table(result["untrained"], result["trained"]))
     result["wall_s"] = round(time.perf_counter() - start, 1)
     write_json(trained.root / "demo.json", result)

@@ -56,7 +56,7 @@ from dvo.errors import DataError
 from dvo.evaluate import POOLED_LABEL, evaluate_kitti_sequences
 from dvo.geometry import inverse
 from dvo.lit.prediction import PREDICTIONS_DIR, file_format
-from dvo.lit.run import RunDir
+from dvo.lit.run import RunDir, RunResults
 from dvo.metrics.motion import motion_diagnostics
 from dvo.predict_cli import (
     CONFIG_NAME,
@@ -116,8 +116,7 @@ def run_values(run: RunDir) -> dict[str, float]:
     """Test metrics of `results.json` (else the last validation's), without the `test/` or `val/` prefix."""
     if not run.results.is_file():
         raise DataError(f"{run.results}: the run has no results (did `dvo fit` / `dvo test` finish?)")
-    results = json.loads(run.results.read_text())
-    split, values = ("test", results["test"]) if "test" in results else ("val", results.get("fit", {}).get("val", {}))
+    split, values = RunResults.read(run).final()
     return {k.removeprefix(f"{split}/"): float(v) for k, v in values.items()}
 
 

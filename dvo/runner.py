@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from dvo.errors import ConfigError, FormatError
-from dvo.lit.run import RunDir
+from dvo.lit.run import RunDir, RunResults
 from dvo.yamlfile import read_mapping
 
 
@@ -114,16 +114,9 @@ def read_run_file(path: str | Path, kind: str, keys: dict[str, type], required: 
     return raw
 
 
-def read_results(run: RunDir) -> dict[str, Any]:
-    """The run's `results.json` (written by `ResultsCallback`), or {} if it has none yet."""
-    if not run.results.is_file():
-        return {}
-    return json.loads(run.results.read_text())
-
-
 def is_finished(spec: RunSpec) -> bool:
-    results = read_results(spec.run)
-    return results.get("fit", {}).get("status") == "finished" and (not spec.test or "test" in results)
+    """The run's fit finished and, if the spec tests, its test too."""
+    return RunResults.read(spec.run).finished(spec.test)
 
 
 # The runs' processes now running (`execute`), to pass a SIGTERM on to (`forward_sigterm`).
@@ -164,7 +157,7 @@ def forward_sigterm() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def execute(spec: RunSpec) -> dict[str, Any]:
+def execute(spec: RunSpec) -> RunResults:
     """Run (or resume) `fit`, then `test`; output goes to `<run>/launch.log`. Returns the results.
 
     Raises:
@@ -175,14 +168,14 @@ def execute(spec: RunSpec) -> dict[str, Any]:
     steps = ["fit", "test"] if spec.test else ["fit"]
     with log.open("a") as out:
         for sub in steps:
-            if sub == "fit" and read_results(spec.run).get("fit", {}).get("status") == "finished":
+            if sub == "fit" and RunResults.read(spec.run).fit_finished:
                 continue
             out.write(f"$ {' '.join(spec.command(sub))}\n")
             out.flush()
             code = _call(spec.command(sub), out)
             if code != 0:
                 raise ConfigError(f"run {spec.name}: `dvo {sub}` exited with status {code}; see {log}")
-    return read_results(spec.run)
+    return RunResults.read(spec.run)
 
 
 def check_options(specs: list[RunSpec], source: Path) -> None:

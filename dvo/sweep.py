@@ -42,13 +42,13 @@ from pathlib import Path
 from typing import Any
 
 from dvo.errors import ConfigError, DvoError, FormatError
+from dvo.lit.run import RunResults
 from dvo.runner import (
     RunSpec,
     check_options,
     execute,
     forward_sigterm,
     is_finished,
-    read_results,
     read_run_file,
     shared_cores,
 )
@@ -125,11 +125,7 @@ def summary_rows(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]]) -> l
     """One row per cell: its grid values and its test (else last validation) metrics."""
     rows = []
     for point, spec in cells:
-        results = read_results(spec.run)
-        if "test" in results:
-            split, values = "test", results["test"]
-        else:
-            split, values = "val", results.get("fit", {}).get("val", {})
+        split, values = RunResults.read(spec.run).final()
         row: dict[str, Any] = {sweep.label(k): v for k, v in point.items()}
         row["run"] = spec.name
         row["status"] = "finished" if is_finished(spec) else "incomplete"

@@ -227,7 +227,7 @@ def _objective(search: Search, trials: int, extra: list[str], runs_dir: str) -> 
         except BaseException as err:  # a failed run or Ctrl-C: not retried (a killed worker is, by heartbeat)
             trial.set_user_attr("error", f"{type(err).__name__}: {err}")
             raise
-        value = results.get("fit", {}).get("val", {}).get(search.metric, math.nan)
+        value = results.fit.get("val", {}).get(search.metric, math.nan)
         if not math.isfinite(value):
             trial.set_user_attr("error", f"no finite {search.metric}")
             raise ConfigError(f"run {name}: no finite {search.metric} in its results.json")

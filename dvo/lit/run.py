@@ -71,3 +71,40 @@ def run_name(config: dict[str, Any], config_files: list[str]) -> str:
     """`<stem of the last config file>-<digest>`, or `run-<digest>` without config files."""
     stem = Path(config_files[-1]).stem if config_files else "run"
     return f"{stem}-{config_digest(config)}"
+
+
+@dataclass(frozen=True)
+class RunResults:
+    """A run's `results.json` (written by `ResultsCallback`), read once: `fit` (status, global step, last
+    validation values, ...), `test` and `validate` values, each {} when absent."""
+
+    raw: dict[str, Any]
+
+    @classmethod
+    def read(cls, run: RunDir) -> RunResults:
+        """The run's results; empty when it has no `results.json` yet."""
+        return cls(json.loads(run.results.read_text()) if run.results.is_file() else {})
+
+    @property
+    def fit(self) -> dict[str, Any]:
+        return self.raw.get("fit", {})
+
+    @property
+    def test(self) -> dict[str, Any]:
+        return self.raw.get("test", {})
+
+    @property
+    def has_test(self) -> bool:
+        return "test" in self.raw
+
+    @property
+    def fit_finished(self) -> bool:
+        return self.fit.get("status") == "finished"
+
+    def finished(self, with_test: bool) -> bool:
+        """`fit` finished and, if `with_test`, tested."""
+        return self.fit_finished and (not with_test or self.has_test)
+
+    def final(self) -> tuple[str, dict[str, Any]]:
+        """("test", the test values) when the run was tested, else ("val", the last validation's)."""
+        return ("test", self.test) if self.has_test else ("val", self.fit.get("val", {}))
