@@ -49,7 +49,7 @@ import lightning as L
 import numpy as np
 from matplotlib.figure import Figure
 
-from dvo import attention, plots
+from dvo import attention, plots, tables
 from dvo.core.stretches import stretch_error, stretches
 from dvo.data.sequence import SequenceReader
 from dvo.errors import DataError
@@ -74,7 +74,7 @@ if TYPE_CHECKING:
     import torch
 
 LOST = "X"  # the paper's mark of a method that lost track
-MISSING = "-"
+MISSING = tables.MISSING  # a cell without a value
 AVG = "Avg"
 SUMMARY_FILE = "summary.csv"  # written by `dvo sweep`
 MAIN_METRIC = {"kitti": "t_rel", "tum": "rpe_trans"}
@@ -212,22 +212,10 @@ class Table:
         return list(dict.fromkeys(c for r in self.rows for c in r))
 
     def markdown(self) -> str:
-        columns = self.columns
-        lines = [f"## {self.title}", "", "| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-        lines += ["| " + " | ".join(_fmt(r.get(c, MISSING)) for c in columns) + " |" for r in self.rows]
-        return "\n".join(lines) + "\n"
+        return f"## {self.title}\n\n" + tables.markdown(self.columns, self.rows)
 
     def write_csv(self, folder: Path) -> Path:
-        path = folder / f"{self.name}.csv"
-        with path.open("w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=self.columns, restval=MISSING)
-            writer.writeheader()
-            writer.writerows(self.rows)
-        return path
-
-
-def _fmt(value: Any) -> str:
-    return f"{value:.3f}" if isinstance(value, float) else str(value)
+        return tables.write_csv(folder / f"{self.name}.csv", self.columns, self.rows)
 
 
 def kitti_table(methods: list[Method]) -> Table | None:

@@ -32,7 +32,6 @@ them, so a mistyped option fails at once, naming it, instead of in every cell.
 from __future__ import annotations
 
 import argparse
-import csv
 import itertools
 import math
 import sys
@@ -41,6 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from dvo import tables
 from dvo.errors import ConfigError, DvoError, FormatError
 from dvo.lit.run import RunResults
 from dvo.runner import (
@@ -139,19 +139,9 @@ def write_summary(rows: list[dict[str, Any]], folder: Path) -> tuple[Path, Path]
     """`summary.md` and `summary.csv` in `folder`; returns both paths."""
     folder.mkdir(parents=True, exist_ok=True)
     columns = list(rows[0])
-    md, cs = folder / "summary.md", folder / "summary.csv"
-
-    def fmt(v: Any) -> str:
-        return f"{v:.3f}" if isinstance(v, float) else str(v)
-
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    lines += ["| " + " | ".join(fmt(r[c]) for c in columns) + " |" for r in rows]
-    md.write_text("\n".join(lines) + "\n")
-    with cs.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=columns)
-        writer.writeheader()
-        writer.writerows(rows)
-    return md, cs
+    md = folder / "summary.md"
+    md.write_text(tables.markdown(columns, rows))
+    return md, tables.write_csv(folder / "summary.csv", columns, rows)
 
 
 def _parser() -> argparse.ArgumentParser:
