@@ -30,7 +30,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "predict-seq": ("dvo.predict_cli", "predict whole sequences from a checkpoint, streaming, constant memory"),
     "export": ("dvo.export.cli", "the streaming network as one deployable file (torch.export .pt2 or ONNX)"),
     "demo": ("dvo.demo", "the main job: synthesise, train the demo preset, evaluate"),
-    "sweep": ("dvo.sweep", "run a grid of runs from conf/sweeps/NAME.yaml"),
+    "sweep": ("dvo.sweep", "run a grid of runs from conf/sweeps/NAME.yaml, locally or as a SLURM array job"),
     "tune": ("dvo.tune", "hyperparameter search with Optuna"),
     "report": ("dvo.report", "paper-style tables and plots from run directories"),
     "baseline": ("dvo.baseline", "classic monocular feature-based VO (OpenCV)"),

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -47,3 +48,12 @@ def test_a_closed_stdout_exits_quietly_and_the_files_are_still_written(command, 
     assert done.stderr == ""  # no traceback, no "Exception ignored"
     if command == "evaluate":
         assert json.loads(out.read_text())["format"] == "tum"  # written although it comes after the tables
+
+
+def test_the_architecture_page_lists_every_command():
+    """docs/architecture.md's command table names each `dvo` subcommand with its module, and nothing else."""
+    from dvo.cli import COMMANDS
+
+    page = (Path(__file__).parents[1] / "docs" / "architecture.md").read_text()
+    listed = dict(re.findall(r"^\| `dvo ([a-z-]+)(?: prepare)?` \| `([\w.]+)`", page, re.MULTILINE))
+    assert listed == {name: module for name, (module, _) in COMMANDS.items()}
