@@ -49,10 +49,11 @@ from dvo.core.stretches import runs
 from dvo.data.images import parse_size
 from dvo.data.select import add_sequence_arguments, read
 from dvo.data.sequence import Sequence, SequenceReader
+from dvo.datasets import DRIFT, profile
 from dvo.errors import ConfigError, DataError
 from dvo.evaluate import evaluate_kitti, evaluate_tum
 from dvo.geometry import relative_poses, rotation_angle
-from dvo.trajectory import Trajectory, write_kitti, write_tum
+from dvo.trajectory import Trajectory
 
 DETECTORS = ("orb", "fast")
 LOST_POLICIES = ("constant_velocity", "identity")
@@ -460,15 +461,14 @@ def evaluate(result: BaselineResult, sequence: Sequence) -> dict:
     assert sequence.poses is not None  # `run_baseline`, which gave `result`, requires them
     gt = Trajectory(torch.from_numpy(sequence.poses), torch.from_numpy(np.asarray(sequence.timestamps)))
     est = trajectory_of(result)
-    official = evaluate_kitti(gt, est) if result.dataset == "kitti" else evaluate_tum(gt, est)
+    official = evaluate_kitti(gt, est) if profile(result.dataset).evaluation is DRIFT else evaluate_tum(gt, est)
     return {"relative": relative_errors(result.poses, sequence.poses), **official}
 
 
 def write_result(out: Path, result: BaselineResult, metrics: dict) -> None:
     """`out/<seq>.txt` (KITTI or TUM trajectory) and `out/<seq>.json` (summary and metrics)."""
     out.mkdir(parents=True, exist_ok=True)
-    writer = write_kitti if result.dataset == "kitti" else write_tum
-    writer(out / f"{result.name}.txt", trajectory_of(result))
+    profile(result.dataset).trajectory.write(out / f"{result.name}.txt", trajectory_of(result))
     record = {**result.summary(), "metrics": metrics}
     (out / f"{result.name}.json").write_text(json.dumps(_json_safe(record), indent=2) + "\n")
 
@@ -490,7 +490,7 @@ def _cell(value: float | None, digits: int) -> str:
 
 def results_table(rows: list[tuple[BaselineResult, dict]], dataset: str) -> Table:
     """One row per sequence: lost frames, frame-to-frame errors, the dataset's metrics, runtime."""
-    if dataset == "kitti":
+    if profile(dataset).evaluation is DRIFT:
         official = [("t_rel\n[%]", "t_rel"), ("r_rel\n[deg/100m]", "r_rel")]
     else:
         official = [("RPE t\n[m/s]", "rpe_trans"), ("RPE r\n[deg]", "rpe_rot")]

@@ -12,6 +12,7 @@ TUM: ATE after association (as `evaluate_ate.py`) and RPE over 1 s (SE(3) alignm
 (for drift and RPE too: monocular methods), so with `sim3` it is the Sim(3)-aligned ATE.
 The directory form reports each sequence (files `<seq>.txt` in both folders), the plain average of the
 per-sequence values and the value pooled over all segments (KITTI) or pairs (TUM).
+`--format` names a dataset of `dvo.datasets`: its file format, evaluation, default alignment and plot plane.
 `evaluate_kitti` / `evaluate_tum` are the same evaluation as a library. Everything here is numpy
 (`dvo.core`): the command imports neither torch nor, without `--plots`, matplotlib.
 """
@@ -31,17 +32,17 @@ from dvo.core.ate import ate_errors, ate_report
 from dvo.core.kitti import LENGTHS, drift_report, segment_errors, short_path_reason
 from dvo.core.motion import CORRELATIONS, frame_motion, motion_report
 from dvo.core.poses import scale_translations
-from dvo.core.trajectory import Trajectory, read_kitti, read_tum
+from dvo.core.trajectory import Trajectory
 from dvo.core.tum import RPE_DELTA, rpe_errors, rpe_report
+from dvo.datasets import DRIFT, PROFILES, DatasetProfile, profile
 from dvo.errors import DataError
 from dvo.jsonfile import without_nan
 from dvo.texttable import render
 
-FORMATS = ("kitti", "tum")
-DEFAULT_ALIGN = {"kitti": AlignMode.NONE, "tum": AlignMode.SE3}  # the devkit aligns nothing, the TUM tool SE(3)
+FORMATS = tuple(PROFILES)  # `--format`: the dataset whose file format and official evaluation apply
 SCALED = (AlignMode.SIM3, AlignMode.SCALE)  # the alignments that fit a scale
 AVERAGE_LABEL = "Avg (mean of sequences)"
-POOLED_LABEL = {"kitti": "Pooled (all segments)", "tum": "Pooled (all pairs)"}
+POOLED_LABEL = {name: p.evaluation.pooled_label for name, p in PROFILES.items()}  # the pooled row per format
 SINGLE = "sequence"  # the sequence name of the single-file form
 ALIGNMENT_NOTE = {
     AlignMode.NONE: "none (drift as the KITTI devkit); ATE after SE(3) alignment (Umeyama)",
@@ -205,13 +206,14 @@ def evaluate_tum(
     return evaluate_tum_sequences({SINGLE: (gt, est)}, align, max_dt, delta)["sequences"][SINGLE]
 
 
-def _read_pair(gt_path: Path, est_path: Path, fmt: str) -> tuple[Trajectory[np.ndarray], Trajectory[np.ndarray]]:
-    read = read_kitti if fmt == "kitti" else read_tum
-    gt, est = read(gt_path), read(est_path)
-    if fmt == "kitti" and len(gt) != len(est):
+def _read_pair(
+    gt_path: Path, est_path: Path, dataset: DatasetProfile
+) -> tuple[Trajectory[np.ndarray], Trajectory[np.ndarray]]:
+    gt, est = dataset.trajectory.read(gt_path), dataset.trajectory.read(est_path)
+    if not dataset.trajectory.timestamped and len(gt) != len(est):
         raise DataError(
             f"{gt_path} has {len(gt)} poses but {est_path} has {len(est)}: "
-            "KITTI evaluation needs one estimated pose per ground-truth pose (line i = frame i)"
+            f"{dataset.name.upper()} evaluation needs one estimated pose per ground-truth pose (line i = frame i)"
         )
     return gt, est
 
@@ -237,8 +239,8 @@ def _number(value: float | None, digits: int) -> str:
     return "-" if value is None or math.isnan(value) else f"{value:.{digits}f}"
 
 
-def _results_table(result: dict, fmt: str, directory: bool, delta: float) -> str:
-    if fmt == "kitti":
+def _results_table(result: dict, dataset: DatasetProfile, directory: bool, delta: float) -> str:
+    if dataset.evaluation is DRIFT:
         columns = [("t_rel [%]", "t_rel"), ("r_rel [deg/100 m]", "r_rel"), ("segments", "n_segments"),
                    ("ATE [m]", "ate")]
     else:
@@ -252,8 +254,8 @@ def _results_table(result: dict, fmt: str, directory: bool, delta: float) -> str
 
     rows = [row(name if directory else "", values) for name, values in result["sequences"].items()]
     if directory:
-        rows += [row(AVERAGE_LABEL, result["average"]), row(POOLED_LABEL[fmt], result["pooled"])]
-    return render(f"{fmt.upper()} evaluation", ["Sequence", *(header for header, _ in columns)], rows)
+        rows += [row(AVERAGE_LABEL, result["average"]), row(dataset.evaluation.pooled_label, result["pooled"])]
+    return render(f"{dataset.name.upper()} evaluation", ["Sequence", *(header for header, _ in columns)], rows)
 
 
 def _motion_table(result: dict) -> str:
@@ -278,34 +280,40 @@ def _drift_notes(result: dict, directory: bool) -> list[str]:
     """One `note:` line per sequence (and, in the directory form, average or pooled) without drift."""
     labelled = [(name if directory else "", v) for name, v in result["sequences"].items()]
     if directory:
-        labelled += [(AVERAGE_LABEL, result["average"]), (POOLED_LABEL["kitti"], result["pooled"])]
+        labelled += [(AVERAGE_LABEL, result["average"]), (DRIFT.pooled_label, result["pooled"])]
     return [f"note: {label + ': ' if label else ''}{v['drift_reason']}" for label, v in labelled if "drift_reason" in v]
 
 
 def _write_plots(
-    folder: Path, pairs: NumpyPairs, result: dict, fmt: str, align: AlignMode, directory: bool, max_dt: float
+    folder: Path,
+    pairs: NumpyPairs,
+    result: dict,
+    dataset: DatasetProfile,
+    align: AlignMode,
+    directory: bool,
+    max_dt: float,
 ) -> None:
     from dvo import plots  # matplotlib: only with --plots
 
-    plane = "xz" if fmt == "kitti" else "xy"
+    drift = dataset.evaluation is DRIFT
     for name, (gt, est) in pairs.items():
         prefix = f"{name}_" if directory else ""
-        if fmt == "kitti":
+        if not dataset.trajectory.timestamped:
             index_gt = index_est = np.arange(len(gt))
         else:
             assert gt.timestamps is not None and est.timestamps is not None  # TUM files have them (evaluated above)
             index_gt, index_est = associate(gt.timestamps, est.timestamps, max_dt)
         scale, _, alignment = fit_estimate(name, est.positions[index_est], gt.positions[index_gt], align)
         aligned = alignment.apply_points(scale * est.positions)
-        plots.save(plots.top_view(gt.positions, aligned, plane, title=name), folder / f"{prefix}trajectory.png")
-        if fmt == "kitti":
+        plots.save(plots.top_view(gt.positions, aligned, dataset.plane, title=name), folder / f"{prefix}trajectory.png")
+        if drift:
             values = result["sequences"][name]
             plots.save(plots.drift_vs_length(values["per_length"], name), folder / f"{prefix}drift_vs_length.png")
             plots.save(plots.drift_vs_speed(values["per_speed"], name), folder / f"{prefix}drift_vs_speed.png")
-    if fmt == "kitti" and directory:
-        pooled = result["pooled"]
-        plots.save(plots.drift_vs_length(pooled["per_length"], POOLED_LABEL[fmt]), folder / "drift_vs_length.png")
-        plots.save(plots.drift_vs_speed(pooled["per_speed"], POOLED_LABEL[fmt]), folder / "drift_vs_speed.png")
+    if drift and directory:
+        pooled, label = result["pooled"], dataset.evaluation.pooled_label
+        plots.save(plots.drift_vs_length(pooled["per_length"], label), folder / "drift_vs_length.png")
+        plots.save(plots.drift_vs_speed(pooled["per_speed"], label), folder / "drift_vs_speed.png")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -365,12 +373,13 @@ def main(argv: list[str]) -> int:
         parser.error("give --gt and --est, or --gt-dir and --est-dir")
     if args.sequences and not directory:
         parser.error("--sequences belongs to the directory form")
-    align = AlignMode(args.align) if args.align else DEFAULT_ALIGN[args.format]
+    dataset = profile(args.format)
+    align = AlignMode(args.align) if args.align else dataset.evaluation.default_align
     files = _sequence_files(args) if directory else {SINGLE: (args.gt, args.est)}
     _check_outputs(args, [path for pair in files.values() for path in pair])
-    pairs = {name: _read_pair(gt, est, args.format) for name, (gt, est) in files.items()}
+    pairs = {name: _read_pair(gt, est, dataset) for name, (gt, est) in files.items()}
     try:
-        if args.format == "kitti":
+        if dataset.evaluation is DRIFT:
             result = evaluate_kitti_sequences(pairs, align)
         else:
             result = evaluate_tum_sequences(pairs, align, args.max_dt, args.delta)
@@ -378,8 +387,8 @@ def main(argv: list[str]) -> int:
         raise DataError(f"{files[err.sequence][1]}: {err.reason}") from None
 
     print(f"alignment: {ALIGNMENT_NOTE[align]}\n")
-    print(_results_table(result, args.format, directory, args.delta))
-    if args.format == "kitti":
+    print(_results_table(result, dataset, directory, args.delta))
+    if dataset.evaluation is DRIFT:
         for note in _drift_notes(result, directory):
             print(note)
         print(f"\n{_motion_table(result)}")
@@ -392,5 +401,5 @@ def main(argv: list[str]) -> int:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(without_nan(out), indent=2) + "\n")
     if args.plots:
-        _write_plots(args.plots, pairs, result, args.format, align, directory, args.max_dt)
+        _write_plots(args.plots, pairs, result, dataset, align, directory, args.max_dt)
     return 0

@@ -52,8 +52,9 @@ from matplotlib.figure import Figure
 from dvo import attention, plots, tables
 from dvo.core.stretches import stretch_error, stretches
 from dvo.data.sequence import SequenceReader
+from dvo.datasets import DRIFT, PROFILES, profile
 from dvo.errors import DataError
-from dvo.evaluate import POOLED_LABEL, evaluate_kitti_sequences
+from dvo.evaluate import evaluate_kitti_sequences
 from dvo.geometry import inverse
 from dvo.lit.prediction import PREDICTIONS_DIR, file_format
 from dvo.lit.run import RunDir, RunResults
@@ -67,7 +68,7 @@ from dvo.predict_cli import (
     run_config,
     write_prediction,
 )
-from dvo.trajectory import Trajectory, read_kitti, read_tum
+from dvo.trajectory import Trajectory
 from dvo.yamlfile import read_mapping
 
 if TYPE_CHECKING:
@@ -77,13 +78,11 @@ LOST = "X"  # the paper's mark of a method that lost track
 MISSING = tables.MISSING  # a cell without a value
 AVG = "Avg"
 SUMMARY_FILE = "summary.csv"  # written by `dvo sweep`
-MAIN_METRIC = {"kitti": "t_rel", "tum": "rpe_trans"}
 SEED_COLUMNS = ("seed", "seed_everything")  # grid columns that name a seed: cells are averaged over them
 SEED_METRICS = ("t_rel", "r_rel", "rpe_trans", "speed_corr", "yaw_corr")  # per sequence, averaged
 SEED_SCALARS = ("memory_occupancy", "attention_entropy", "attention_entropy_uniform")  # one value per run
 MIN_STRETCH = 5  # frames: shorter lost runs of the baseline are not scored as stretches
 LEARNED_CORR = 0.8  # a cell whose Avg speed correlation is lower did not learn: left out of the seed means
-PLANE = {"kitti": "xz", "tum": "xy"}
 # tab10 is a ListedColormap (RGB tuples); matplotlib's stubs type get_cmap as the base Colormap
 COLOURS: tuple[tuple[float, float, float], ...] = plots.plt.get_cmap("tab10").colors  # type: ignore[attr-defined]
 
@@ -251,13 +250,14 @@ def sweep_tables(methods: list[Method]) -> list[Table]:
     tables = []
     for sweep in dict.fromkeys(m.sweep for m in methods if m.sweep):
         cells = [m for m in methods if m.sweep == sweep]
-        for dataset, metric in MAIN_METRIC.items():
+        for dataset in PROFILES.values():
+            metric = dataset.main_metric
             sequences = sequences_of(cells, metric)
             if not sequences:
                 continue
             rows = [{**m.grid, "run": m.label, **{s: cell(m, metric, s) for s in sequences},
                      AVG: average(m, metric, sequences)} for m in cells]
-            suffix = "" if dataset == "kitti" else "-tum"
+            suffix = "" if dataset.evaluation is DRIFT else f"-{dataset.name}"  # sweep-<name>.csv: KITTI drift
             tables.append(Table(f"sweep-{sweep}{suffix}", f"Sweep {sweep}: {metric} per sequence", rows))
     return tables
 
@@ -310,7 +310,7 @@ def seed_tables(methods: list[Method]) -> list[Table]:
 
 def _paired(row: dict[str, Any], reference: list[Method], cells: list[Method]) -> None:
     """`row[paired <metric> mean/std]`: the cells' main-metric Avg minus the reference cell of the same seed."""
-    metric = next((m for m in MAIN_METRIC.values() if sequences_of(cells + reference, m)), None)
+    metric = next((p.main_metric for p in PROFILES.values() if sequences_of(cells + reference, p.main_metric)), None)
     if metric is None:
         return
     sequences = sequences_of(cells + reference, metric)
@@ -443,7 +443,7 @@ def read_estimate(method: Method, reader: SequenceReader) -> Trajectory[torch.Te
     path = method.trajectories / f"{reader.name}.txt"
     if not path.is_file():
         return None
-    estimate = read_kitti(path) if file_format("auto", reader.dataset) == "kitti" else read_tum(path)
+    estimate = profile(reader.dataset).trajectory.read_tensors(path)
     if len(estimate) != len(reader):
         raise DataError(f"{path}: {len(estimate)} poses for the {len(reader)} frames of sequence {reader.name}")
     return relative_to_first(estimate)
@@ -466,7 +466,7 @@ def overlay(figures: dict[str, Figure], line: int) -> Figure:
 
 def trajectory_figure(gt: Trajectory[torch.Tensor], estimates: dict[str, Trajectory[torch.Tensor]], dataset: str,
                       title: str) -> Figure:
-    figures = {label: plots.top_view(gt.positions, est.positions, PLANE[dataset], title)
+    figures = {label: plots.top_view(gt.positions, est.positions, profile(dataset).plane, title)
                for label, est in estimates.items()}
     return overlay(figures, line=1)  # line 0 is the ground truth of each
 
@@ -485,12 +485,12 @@ def write_plots(methods: list[Method], readers: list[SequenceReader], folder: Pa
             continue
         figure = trajectory_figure(gt, estimates, reader.dataset, reader.name)
         paths.append(plots.save(figure, folder / f"trajectory-{reader.name}.png"))
-        if reader.dataset == "kitti":
+        if profile(reader.dataset).evaluation is DRIFT:
             for label, est in estimates.items():
                 pairs[label][reader.name] = (gt, est)
     pooled = {label: evaluate_kitti_sequences(p)["pooled"] for label, p in pairs.items() if p}
     if pooled:
-        title = POOLED_LABEL["kitti"]
+        title = DRIFT.pooled_label
         length = {label: plots.drift_vs_length(p["per_length"], title) for label, p in pooled.items()}
         speed = {label: plots.drift_vs_speed(p["per_speed"], title) for label, p in pooled.items()}
         paths.append(plots.save(overlay(length, line=0), folder / "drift_vs_length.png"))

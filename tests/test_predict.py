@@ -77,7 +77,7 @@ def test_trajectory_writer_rejects_unknown_formats() -> None:
 
 
 def test_predict_seq_on_synthetic_with_attention(run: Path, tiny_synthetic: dict[str, str], tmp_path: Path) -> None:
-    root = next(Path(tiny_synthetic["root"]).glob("kitti-*"))
+    root = next(Path(tiny_synthetic["root"]).glob("kitti-car-3x160-*"))  # the fixture's set, not another test's
     argv = ["--ckpt", str(run / "checkpoints" / "last.ckpt"), "--dataset", "kitti", "--root", str(root),
             "--sequences", "02", "--out", str(tmp_path), "--chunk", "7", "--save-attention"]
     assert predict_seq(argv) == 0
@@ -138,7 +138,7 @@ def test_predict_seq_refuses_a_window_shorter_than_two_frames(run: Path, tiny_sy
                                                              capsys) -> None:
     from dvo.cli import main
 
-    root = next(Path(tiny_synthetic["root"]).glob("kitti-*"))
+    root = next(Path(tiny_synthetic["root"]).glob("kitti-car-3x160-*"))  # the fixture's set, not another test's
     argv = ["predict-seq", "--ckpt", str(run / "checkpoints" / "last.ckpt"), "--dataset", "kitti", "--root", str(root),
             "--sequences", "02", "--out", str(tmp_path / "out"), "--seq-len", "0"]
     assert main(argv) == 2
@@ -164,7 +164,7 @@ def test_a_config_that_does_not_match_the_checkpoint_is_a_one_line_error(run: Pa
     config = yaml.safe_load((run / "config.yaml").read_text())
     config["model"]["init_args"]["network"]["init_args"]["width"] = 0.125  # trained at 1/16
     (tmp_path / "config.yaml").write_text(yaml.safe_dump(config))
-    root = next(Path(tiny_synthetic["root"]).glob("kitti-*"))
+    root = next(Path(tiny_synthetic["root"]).glob("kitti-car-3x160-*"))  # the fixture's set, not another test's
     argv = ["predict-seq", "--ckpt", str(run / "checkpoints" / "last.ckpt"), "--config", str(tmp_path / "config.yaml"),
             "--dataset", "kitti", "--root", str(root), "--sequences", "02", "--out", str(tmp_path / "out")]
     assert main(argv) == 2

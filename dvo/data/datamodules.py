@@ -43,6 +43,7 @@ from dvo.data.sequence import Sequence, SequenceReader
 from dvo.data.synthetic import generate, generate_flow
 from dvo.data.tum import TUM_TEST, TUM_TRAIN
 from dvo.data.windows import WindowDataset
+from dvo.datasets import profile, synthetic_layout
 from dvo.errors import ConfigError, DataError
 from dvo.geometry import inverse, relative_poses
 
@@ -331,10 +332,7 @@ class SyntheticDataModule(VODataModule):
         prefix = TEST_PREFIX if name.startswith(TEST_PREFIX) else ""
         self._render(prefix)  # only the dataset read: testing on another test set renders no training data
         folder, stored = self.folders[prefix], name[len(prefix):]
-        if self.layout == "kitti":
-            sequence = kitti.read_sequence(folder, stored, "image_2")
-        else:
-            sequence = tum.read_sequence(folder / stored, "error")
+        sequence = profile(self.layout).read_sequence(folder, stored, "image_2", "error")
         return dataclasses.replace(sequence, name=name)
 
 
@@ -343,7 +341,7 @@ TEST_PREFIX = "test-"  # names of the separate synthetic test set's sequences
 
 def synthetic_names(layout: str, count: int) -> list[str]:
     """The names `dvo.data.synthetic.generate` gives `count` sequences of `layout`."""
-    prefix = "" if layout == "kitti" else "rgbd_dataset_synth_"
+    prefix = synthetic_layout(layout).prefix
     return [f"{prefix}{i:02d}" for i in range(count)]
 
 

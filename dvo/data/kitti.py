@@ -17,6 +17,7 @@ import numpy as np
 
 from dvo.data.images import image_size
 from dvo.data.sequence import Sequence
+from dvo.datasets import KITTI
 from dvo.errors import DataError, FormatError
 from dvo.trajectory import read_kitti
 
@@ -113,7 +114,7 @@ def read_sequence(root: str | Path, name: str, camera: str = "image_2") -> Seque
         if len(poses) != len(frames):
             raise DataError(f"{pose_file}: {len(poses)} poses for the {len(frames)} frames of sequence {name} "
                             f"({image_dir})")
-    return Sequence(name, "kitti", frames, timestamps, poses, intrinsics, image_size(frames[0]))
+    return Sequence(name, KITTI.name, frames, timestamps, poses, intrinsics, image_size(frames[0]))
 
 
 def list_sequences(root: str | Path) -> list[str]:

@@ -13,24 +13,23 @@ import argparse
 import time
 from pathlib import Path
 
-from dvo.data import kitti, tum
+from dvo.data import tum
 from dvo.data.cache import FrameCache
 from dvo.data.datamodules import DEFAULT_CACHE_DIR
 from dvo.data.images import parse_size
 from dvo.data.sequence import Sequence
+from dvo.datasets import PROFILES, profile
 
 
 def _read(args: argparse.Namespace, name: str) -> Sequence:
-    if args.dataset == "kitti":
-        return kitti.read_sequence(args.root, name, args.camera)
-    return tum.read_sequence(Path(args.root) / name, args.missing_gt)
+    return profile(args.dataset).read_sequence(Path(args.root), name, args.camera, args.missing_gt)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="dvo data", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
     prepare = commands.add_parser("prepare", help="build the frame cache")
-    prepare.add_argument("--dataset", choices=("kitti", "tum"), required=True, help="layout of the root")
+    prepare.add_argument("--dataset", choices=tuple(PROFILES), required=True, help="layout of the root")
     prepare.add_argument("--root", required=True, help="KITTI `dataset` folder or the folder of TUM sequences")
     prepare.add_argument("--size", type=parse_size, required=True, help="frame size HxW of the cache")
     prepare.add_argument("--sequences", nargs="*", default=None, help="sequence names (default: all found)")
@@ -43,8 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
-    listing = kitti.list_sequences if args.dataset == "kitti" else tum.list_sequences
-    names = args.sequences or listing(args.root)
+    names = args.sequences or profile(args.dataset).list_sequences(Path(args.root))
     cache = FrameCache(args.cache_dir)
     for name in names:
         start = time.perf_counter()

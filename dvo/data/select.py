@@ -5,10 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from dvo.data import kitti, tum
+from dvo.data import kitti
 from dvo.data.sequence import Sequence
+from dvo.datasets import PROFILES, profile
 
-DATASETS = ("kitti", "tum")
+DATASETS = tuple(PROFILES)
 
 
 def add_sequence_arguments(parser: argparse.ArgumentParser) -> None:
@@ -21,7 +22,6 @@ def add_sequence_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def read(dataset: str, root: Path, name: str, camera: str) -> Sequence:
-    """One sequence of `root`: KITTI `root/sequences/<name>`, TUM folder `root/<name>`."""
-    if dataset == "kitti":
-        return kitti.read_sequence(root, name, camera)
-    return tum.read_sequence(root / name)
+    """One sequence of `root`: KITTI `root/sequences/<name>`, TUM folder `root/<name>` (frames without ground
+    truth dropped)."""
+    return profile(dataset).read_sequence(root, name, camera, "drop")

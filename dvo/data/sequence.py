@@ -19,7 +19,7 @@ class Sequence:
 
     Args:
         name: sequence id (`"06"`, `"rgbd_dataset_freiburg1_rpy"`).
-        dataset: `"kitti"` or `"tum"` (the rotation weight of the loss depends on it).
+        dataset: its profile in `dvo.datasets` (`"kitti"`, `"tum"`): the loss's rotation weight, metrics, files.
         frames: the N frame files in order.
         timestamps: (N,) float64 seconds.
         poses: (N, 4, 4) float64 camera-to-world, or None (sequences without ground truth).

@@ -36,6 +36,7 @@ from dvo.data.chairs import (
     write_split,
 )
 from dvo.data.images import write_rgb
+from dvo.datasets import SYNTHETIC_LAYOUTS, synthetic_layout
 from dvo.errors import ConfigError
 from dvo.geometry import euler_to_rotmat, inverse, make_pose
 from dvo.trajectory import Trajectory, write_kitti, write_tum
@@ -421,7 +422,7 @@ TUM_EPOCH = 1_600_000_000.0  # s, first timestamp of synthetic TUM sequences (TU
 TUM_SEQUENCE_GAP = 10_000.0  # s between the epochs of consecutive synthetic TUM sequences
 STAMP_DECIMALS = 6  # as TUM's file names
 SEED_STRIDE = 1000  # sequence i of seed s uses seed s * SEED_STRIDE + i
-LAYOUTS = ("kitti", "tum")
+LAYOUTS = SYNTHETIC_LAYOUTS  # `dvo synth --layout`: the datasets of `dvo.datasets` with a synthetic layout
 
 
 def _calib_rows(K: np.ndarray) -> str:
@@ -506,9 +507,7 @@ def _one_thread() -> Iterator[None]:
 
 def _write(out: Path, layout: str, i: int, sequence: SyntheticSequence) -> Path:
     """Write sequence number i in `layout`."""
-    if layout == "kitti":
-        return write_kitti_sequence(out, f"{i:02d}", sequence)
-    return write_tum_sequence(out, f"{i:02d}", sequence, TUM_EPOCH + i * TUM_SEQUENCE_GAP)
+    return synthetic_layout(layout).write(out, i, sequence)
 
 
 # ---------------------------------------------------------------------------------------------- optical flow

@@ -20,6 +20,7 @@ import torch
 
 from dvo.data.images import image_size
 from dvo.data.sequence import Sequence
+from dvo.datasets import TUM
 from dvo.errors import DataError, FormatError
 from dvo.trajectory import MAX_DT, associate, read_tum
 
@@ -149,7 +150,7 @@ def read_sequence(folder: str | Path, missing_gt: str = "drop", max_dt: float = 
     poses[index_frame.numpy()] = gt.poses[index_gt].numpy()
     keep = np.flatnonzero(matched)
     frames = [frames[i] for i in keep]
-    return Sequence(folder.name, "tum", frames, stamps[keep], poses[keep], read_intrinsics(folder),
+    return Sequence(folder.name, TUM.name, frames, stamps[keep], poses[keep], read_intrinsics(folder),
                     image_size(frames[0]))
 
 

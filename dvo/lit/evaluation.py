@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 import torch
 from torch import nn
 
+from dvo.datasets import DRIFT, profile
 from dvo.geometry import AlignMode
 from dvo.metrics.ate import AbsoluteTrajectoryError
 from dvo.metrics.kitti import KittiDrift
@@ -41,19 +42,19 @@ class SequenceMetrics(nn.Module):
         self.rpe = RelativePoseError()
         self.ate = AbsoluteTrajectoryError(align=AlignMode.SE3)
         self.motion = MotionCorrelation()
-        self.trajectories: dict[str, tuple[torch.Tensor, torch.Tensor]] = {}
+        self.trajectories: dict[str, tuple[torch.Tensor, torch.Tensor, str]] = {}  # sequence -> (est, gt, dataset)
 
     def update(
         self, est: torch.Tensor, gt: torch.Tensor, timestamps: torch.Tensor, sequence: str, dataset: str
     ) -> None:
         """One whole sequence: est, gt (N, 4, 4), timestamps (N,) seconds."""
         est, gt, timestamps = est.double(), gt.double(), timestamps.double()
-        if dataset == "kitti":
+        if profile(dataset).evaluation is DRIFT:
             self.kitti.update(est, gt, sequence=sequence)
         else:
             self.rpe.update(timestamps, est, timestamps, gt, sequence=sequence)
         self.ate.update(est, gt, sequence=sequence)
-        self.trajectories[sequence] = (est.cpu(), gt.cpu())
+        self.trajectories[sequence] = (est.cpu(), gt.cpu(), dataset)
         self.motion.update(est, gt, sequence=sequence)
         diagnostics = motion_diagnostics(est, gt)
         if is_constant(diagnostics):

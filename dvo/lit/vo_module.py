@@ -19,6 +19,7 @@ from torch import nn
 
 from dvo.checkpoint import load_network_weights
 from dvo.data.augment import Augmentation
+from dvo.datasets import PROFILES, profile
 from dvo.errors import ConfigError
 from dvo.jsonfile import write_json
 from dvo.lit.evaluation import SequenceMetrics
@@ -33,7 +34,7 @@ if TYPE_CHECKING:
     from lightning.pytorch.utilities.types import OptimizerLRSchedulerConfig
 
 # The paper's rotation weight k of L_local and L_global per dataset (Section 4.1).
-PAPER_ROTATION_WEIGHT = {"kitti": 100.0, "tum": 1.0}
+PAPER_ROTATION_WEIGHT = {name: p.rotation_weight for name, p in PROFILES.items()}  # KITTI 100, TUM 1
 # Saving the injected modules' configs (see __init__) is intended; Lightning's advice against it is not.
 warnings.filterwarnings("ignore", message=r"Attribute '(network|augmentation)' is an instance of `nn.Module`")
 PAPER_SEQ_LEN = 11  # frames per window in the paper's training and testing
@@ -270,14 +271,14 @@ class VOModule(L.LightningModule):
         self._metrics(split).reset()
 
     def _plot_trajectories(self, split: str) -> None:
-        """Top views of this rank's sequences: `plots/<split>-<seq>.png` in the run directory (the last
-        one kept) and, when wandb logs the run, images under `<split>/trajectory/<seq>`."""
+        """Top views of this rank's sequences on their dataset's plane: `plots/<split>-<seq>.png` in the run
+        directory (the last one kept) and, when wandb logs the run, images under `<split>/trajectory/<seq>`."""
         if self._trainer is None or self.trainer.sanity_checking:
             return
         folder = Path(self.trainer.default_root_dir) / "plots"
-        for sequence, (est, gt) in self._metrics(split).trajectories.items():
+        for sequence, (est, gt, dataset) in self._metrics(split).trajectories.items():
             title = f"{split} {sequence}" + (f", step {self.global_step}" if split == "val" else "")
-            figure = top_view(gt[:, :3, 3], est[:, :3, 3], title=title)
+            figure = top_view(gt[:, :3, 3], est[:, :3, 3], profile(dataset).plane, title=title)
             path = save(figure, folder / f"{split}-{sequence}.png")
             for logger in self.loggers:
                 if isinstance(logger, WandbLogger):
