@@ -35,8 +35,6 @@ if TYPE_CHECKING:
 
 # The paper's rotation weight k of L_local and L_global per dataset (Section 4.1).
 PAPER_ROTATION_WEIGHT = {name: p.rotation_weight for name, p in PROFILES.items()}  # KITTI 100, TUM 1
-# Saving the injected modules' configs (see __init__) is intended; Lightning's advice against it is not.
-warnings.filterwarnings("ignore", message=r"Attribute '(network|augmentation)' is an instance of `nn.Module`")
 PAPER_SEQ_LEN = 11  # frames per window in the paper's training and testing
 _STEP_SEED_STRIDE = 1_000_003  # augmentation seed of a step: seed * stride + step
 
@@ -122,8 +120,11 @@ class VOModule(L.LightningModule):
     ) -> None:
         super().__init__()
         # The injected modules' class_path configs are saved too (LightningCLI records them), so
-        # `VOModule.load_from_checkpoint(path)` rebuilds the network without a config file.
-        self.save_hyperparameters()
+        # `VOModule.load_from_checkpoint(path)` rebuilds the network without a config file. That is intended;
+        # Lightning's advice against saving modules as hyperparameters is silenced here, and only here.
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=r"Attribute '(network|augmentation)' is an instance of")
+            self.save_hyperparameters()
         self.network = network
         self.augmentation = augmentation if augmentation is not None else Augmentation()
         self.rotation_weight = dict(PAPER_ROTATION_WEIGHT if rotation_weight is None else rotation_weight)
