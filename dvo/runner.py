@@ -12,8 +12,8 @@ import signal
 import subprocess
 import sys
 import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -137,24 +137,30 @@ def _call(command: list[str], out: IO[str]) -> int:
 
 
 @contextmanager
-def forward_sigterm() -> Iterator[None]:
-    """Inside, a SIGTERM to this process (a scheduler's requeue or preemption, `kill`) goes on to the runs'
-    processes, which save at the end of their step and exit; this process waits for them instead of dying
-    first. Main thread only (elsewhere: nothing changes)."""
+def handling(signum: int, handler: Callable[[int, Any], None]) -> Iterator[None]:
+    """Inside, `handler` handles signal `signum`; the previous handler afterwards. Main thread only (Python
+    installs handlers there; elsewhere nothing changes)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    previous = signal.signal(signum, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signum, previous)
+
+
+def forward_sigterm() -> AbstractContextManager[None]:
+    """Inside, a SIGTERM to this process (a scheduler's requeue or preemption, `kill`) goes on to the runs'
+    processes, which save at the end of their step and exit; this process waits for them instead of dying
+    first."""
 
     def forward(signum: int, frame: Any) -> None:
         with _RUNNING_LOCK:
             for proc in _RUNNING:
                 proc.send_signal(signum)
 
-    previous = signal.signal(signal.SIGTERM, forward)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    return handling(signal.SIGTERM, forward)
 
 
 def execute(spec: RunSpec) -> RunResults:

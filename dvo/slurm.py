@@ -16,12 +16,12 @@ import shutil
 import signal
 import subprocess
 import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, nullcontext
 from pathlib import Path
 from typing import Any
 
 from dvo.errors import ConfigError
+from dvo.runner import handling
 
 # The directives of every array job; the sweep file's `slurm:` mapping and `--slurm KEY=VALUE` add or replace.
 DEFAULT_DIRECTIVES = {"requeue": None, "open-mode": "append", "signal": "B:USR1@90"}
@@ -84,14 +84,12 @@ def submit(script: Path, wait: bool = False) -> str:
     return job
 
 
-@contextmanager
-def requeue_on_warning() -> Iterator[None]:
+def requeue_on_warning() -> AbstractContextManager[None]:
     """Inside an array task: SIGUSR1 (the time-limit warning, `--signal=B:USR1@90`) requeues this task, once
-    (SLURM may deliver the signal more than once)."""
+    (SLURM may deliver the signal more than once). Outside SLURM nothing changes."""
     job = os.environ.get("SLURM_JOB_ID")
     if job is None:
-        yield
-        return
+        return nullcontext()
     requested = False
 
     def requeue(signum: int, frame: Any) -> None:
@@ -101,8 +99,4 @@ def requeue_on_warning() -> Iterator[None]:
             print(f"dvo: SIGUSR1 (time limit near): requeueing job {job}", file=sys.stderr, flush=True)
             subprocess.run(["scontrol", "requeue", job], check=False)
 
-    previous = signal.signal(signal.SIGUSR1, requeue)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGUSR1, previous)
+    return handling(signal.SIGUSR1, requeue)

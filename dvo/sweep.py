@@ -164,10 +164,11 @@ def _parser() -> argparse.ArgumentParser:
 
 def _summarise(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]], runs_dir: str) -> list[str]:
     """Writes and prints the summary; returns the names of the unfinished cells."""
-    md, cs = write_summary(summary_rows(sweep, cells), Path(runs_dir) / sweep.name)
+    rows = summary_rows(sweep, cells)
+    md, cs = write_summary(rows, Path(runs_dir) / sweep.name)
     print(md.read_text())
     print(f"summary: {md} and {cs}")
-    return [spec.name for _, spec in cells if not is_finished(spec)]
+    return [row["run"] for row in rows if row["status"] != "finished"]
 
 
 def _run_cell(cells: list[tuple[dict[str, Any], RunSpec]], index: int) -> int:
@@ -181,10 +182,9 @@ def _run_cell(cells: list[tuple[dict[str, Any], RunSpec]], index: int) -> int:
     return 0
 
 
-def _submit(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]], args: argparse.Namespace,
+def _submit(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]], todo: list[int], args: argparse.Namespace,
             extra: list[str]) -> int:
-    """The unfinished cells as one array job; with --wait, the summary once it has ended."""
-    todo = [i for i, (_, spec) in enumerate(cells) if not is_finished(spec)]
+    """The cells `todo` (grid indices) as one array job; with --wait, the summary once it has ended."""
     folder = Path(args.runs_dir) / sweep.name / "slurm"
     if todo:
         folder.mkdir(parents=True, exist_ok=True)
@@ -215,14 +215,15 @@ def main(argv: list[str]) -> int:
             print(f"{len(cells) - len(unfinished)} of {len(cells)} cells finished; not yet: {', '.join(unfinished)}")
             return 1
         return 0
-    todo = [spec for _, spec in cells if not is_finished(spec)]
+    indices = [i for i, (_, spec) in enumerate(cells) if not is_finished(spec)]
+    todo = [cells[i][1] for i in indices]
     check_options([spec for _, spec in cells] if args.dry_run else todo, Path(args.sweep))
     if args.dry_run:
         for _, spec in cells:
             print(" ".join(spec.command("fit")))
         return 0
     if args.launcher == "slurm":
-        return _submit(sweep, cells, args, extra)
+        return _submit(sweep, cells, indices, args, extra)
     print(f"dvo sweep {sweep.name}: {len(cells)} cells, {len(cells) - len(todo)} finished, {len(todo)} to run")
     failures: list[str] = []
     jobs = max(1, args.jobs)
