@@ -3,7 +3,7 @@ paper's salience maps (Section 4.5, "Attention Visualization").
 
 * `AttentionRecorder` is a `StreamingVO` `on_window` hook that keeps, for every frame of a stream, the
   temporal attention alpha over the memory slots, the channel attention beta and which frame each slot holds
-  (an `AttentionRecord`, saved as `.npz` by `dvo.predict_cli --save-attention`).
+  (an `AttentionRecord`, saved as `.npz` by `dvo predict-seq --save-attention`).
 * `temporal_figure` draws alpha per frame against the frames the slots hold; `channel_figure` draws beta of
   one frame (slots x channels).
 * `salience` computes `s(x, y) = max_c |d (1/6 sum_i p_i) / d I_c(x, y)|`, the gradient of the mean of the

@@ -1,8 +1,4 @@
-"""`dvo baseline`: classic monocular feature-based visual odometry with OpenCV (the tables' VISO2-M role).
-
-    dvo baseline --dataset kitti|tum --root ROOT --sequences 06 ... --out DIR [--camera image_2]
-                 [--size HxW] [--features N] [--detector fast|orb] [--lost-policy constant_velocity|identity]
-                 [--lost-fraction 0.2]
+"""Classic monocular feature-based visual odometry with OpenCV (the tables' VISO2-M role; `dvo baseline`).
 
 Each consecutive frame pair is tracked on its own: FAST corners with ORB descriptors (or ORB features),
 brute-force Hamming matching with Lowe's ratio test, the essential matrix by RANSAC (MAGSAC++,
@@ -23,13 +19,12 @@ motion (`constant_velocity`: the last tracked rotation and translation direction
 ground-truth length; `identity`: no motion). A sequence with more than `lost_fraction` of its pairs lost
 (or rotation-only while moving, below) is marked "lost track" (the X of the paper's tables).
 
-Outputs per sequence in `--out`: `<seq>.txt` (KITTI pose file, or TUM file with the frames' timestamps)
-and `<seq>.json` (status summary, per-frame status and metrics); a table of the metrics is printed.
+`write_result` writes per sequence `<seq>.txt` (KITTI pose file, or TUM file with the frames' timestamps)
+and `<seq>.json` (status summary, per-frame status and metrics); `results_table` tabulates the metrics.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import time
@@ -40,18 +35,15 @@ from pathlib import Path
 import cv2
 import numpy as np
 import torch
-from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
 from dvo.core import poses as core_poses
 from dvo.core.stretches import runs
-from dvo.data.images import parse_size
-from dvo.data.select import add_sequence_arguments, read
 from dvo.data.sequence import Sequence, SequenceReader
 from dvo.datasets import DRIFT, profile
 from dvo.errors import ConfigError, DataError
-from dvo.evaluate import evaluate_kitti, evaluate_tum
+from dvo.evaluation import evaluate_kitti, evaluate_tum
 from dvo.geometry import relative_poses, rotation_angle
 from dvo.trajectory import Trajectory
 
@@ -453,7 +445,7 @@ def trajectory_of(result: BaselineResult) -> Trajectory:
 
 
 def evaluate(result: BaselineResult, sequence: Sequence) -> dict:
-    """Metrics of a result: `relative` (frame-to-frame errors) and the dataset's own (`dvo.evaluate`).
+    """Metrics of a result: `relative` (frame-to-frame errors) and the dataset's own (`dvo.evaluation`).
 
     KITTI: drift `t_rel`, `r_rel` (nan without any 100 m segment) and ATE, no alignment (the scale is the
     ground truth's). TUM: ATE (SE(3)-aligned, as `evaluate_ate.py`) and RPE over 1 s.
@@ -508,55 +500,3 @@ def results_table(rows: list[tuple[BaselineResult, dict]], dataset: str) -> Tabl
                       *(_cell(metrics[k], 3) for _, k in official), _cell(metrics["ate"], 3),
                       f"{1000 * result.seconds_per_frame:.0f}")
     return table
-
-
-def _parser() -> argparse.ArgumentParser:
-    defaults = BaselineConfig()
-    parser = argparse.ArgumentParser(prog="dvo baseline", description=__doc__.split("\n\n")[0])
-    add_sequence_arguments(parser)
-    parser.add_argument("--out", type=Path, required=True, help="folder for <seq>.txt and <seq>.json")
-    parser.add_argument("--size", type=parse_size, help="HxW to track at (default: native)")
-    parser.add_argument("--features", type=int, default=defaults.features, help="keypoints per frame")
-    parser.add_argument("--detector", choices=DETECTORS, default=defaults.detector)
-    parser.add_argument("--patch-size", type=int, default=defaults.patch_size, help="ORB patch and border, px")
-    parser.add_argument("--max-depth", type=float, default=defaults.max_depth,
-                        help="farthest point of the cheirality test, baselines (OpenCV: 50)")
-    parser.add_argument("--lost-policy", choices=LOST_POLICIES, default=defaults.lost_policy)
-    parser.add_argument("--lost-fraction", type=float, default=defaults.lost_fraction,
-                        help="mark a sequence 'lost track' above this fraction of lost frames")
-    return parser
-
-
-def check_out(out: Path, root: Path, names: list[str]) -> None:
-    """Refuse an `--out` inside the dataset (it holds the ground truth: `<root>/poses/06.txt` is `06.txt` of
-    `--out <root>/poses`), a file, or a `<seq>.txt` there that an earlier `dvo baseline` did not write (it has
-    no `<seq>.json` beside it)."""
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"{out}: --out is a file, not a folder")
-    if out.resolve().is_relative_to(root.resolve()):
-        raise ConfigError(f"{out}: --out lies inside the dataset --root {root}; the trajectories would be written "
-                          "among its files (the ground truth among them); choose a folder outside it")
-    for name in names:
-        if (out / f"{name}.txt").exists() and not (out / f"{name}.json").is_file():
-            raise ConfigError(f"{out / (name + '.txt')}: exists and was not written by dvo baseline (no "
-                              f"{name}.json beside it); it would be overwritten; choose another --out")
-
-
-def main(argv: list[str]) -> int:
-    """Run `dvo baseline`; returns the exit status."""
-    args = _parser().parse_args(argv)
-    check_out(args.out, Path(args.root), args.sequences)
-    config = BaselineConfig(features=args.features, detector=args.detector, lost_policy=args.lost_policy,
-                            lost_fraction=args.lost_fraction, patch_size=args.patch_size, max_depth=args.max_depth)
-    console = Console()
-    console.width = max(console.width, TABLE_WIDTH)
-    rows = []
-    for name in args.sequences:
-        sequence = read(args.dataset, args.root, name, args.camera)
-        result = run_baseline(sequence, args.size, config)
-        metrics = evaluate(result, sequence)
-        write_result(args.out, result, metrics)
-        rows.append((result, metrics))
-        console.print(f"{name}: {len(sequence)} frames, {result.n_lost} lost -> {args.out / (name + '.json')}")
-    console.print(results_table(rows, args.dataset))
-    return 0

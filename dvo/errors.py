@@ -31,3 +31,7 @@ class DataError(DvoError):
 
 class ConfigError(DvoError):
     """An option or a combination of options is invalid."""
+
+
+class UsageError(ConfigError):
+    """Options that do not go together; `dvo` prints the command's usage line before the message."""

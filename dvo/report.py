@@ -1,7 +1,4 @@
-"""`dvo report`: the paper's tables and plots from run directories and sweeps.
-
-    dvo report RUN_OR_SWEEP_DIR ... --out DIR [--baseline DIR] [--baseline-label NAME] [--attention]
-                                          [--plot-seed S]
+"""The paper's tables and plots from run directories and sweeps (`dvo report`, `build_report`).
 
 Inputs are run directories (`runs/<name>/` with `results.json`) or sweep outputs (`runs/<sweep>/summary.csv`,
 whose cells are run directories beside it). Each run or cell is a *method*; `--baseline` adds the outputs of
@@ -36,7 +33,6 @@ diagnosed and plotted on its own test split.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
@@ -54,12 +50,9 @@ from dvo.core.stretches import stretch_error, stretches
 from dvo.data.sequence import SequenceReader
 from dvo.datasets import DRIFT, PROFILES, profile
 from dvo.errors import DataError
-from dvo.evaluate import evaluate_kitti_sequences
+from dvo.evaluation import evaluate_kitti_sequences
 from dvo.geometry import inverse
-from dvo.lit.prediction import PREDICTIONS_DIR, file_format
-from dvo.lit.run import RunDir, RunResults
-from dvo.metrics.motion import motion_diagnostics
-from dvo.predict_cli import (
+from dvo.inference import (
     CONFIG_NAME,
     PIXEL_MAX,
     instantiate,
@@ -68,7 +61,10 @@ from dvo.predict_cli import (
     run_config,
     write_prediction,
 )
-from dvo.trajectory import Trajectory
+from dvo.lit.prediction import PREDICTIONS_DIR
+from dvo.lit.run import RunDir, RunResults
+from dvo.metrics.motion import motion_diagnostics
+from dvo.trajectory import Trajectory, file_format
 from dvo.yamlfile import read_mapping
 
 if TYPE_CHECKING:
@@ -498,7 +494,7 @@ def write_plots(methods: list[Method], readers: list[SequenceReader], folder: Pa
     return paths
 
 
-# --------------------------------------------------------------------------------------------------- main
+# ------------------------------------------------------------------------------------------------- report
 def build_report(paths: list[Path], out: Path, baseline: Path | None = None, baseline_label: str = "baseline",
                  with_attention: bool = False, plot_seed: str | None = None) -> Path:
     """Write every table and plot into `out`; returns `out/report.md`."""
@@ -527,18 +523,3 @@ def build_report(paths: list[Path], out: Path, baseline: Path | None = None, bas
     report = out / "report.md"
     report.write_text("\n".join(lines) + "\n")
     return report
-
-
-def main(argv: list[str]) -> int:
-    parser = argparse.ArgumentParser(prog="dvo report", description=__doc__.split("\n\n")[0])
-    parser.add_argument("inputs", nargs="+", type=Path, help="run directories and sweep output folders")
-    parser.add_argument("--out", type=Path, required=True, help="folder of the report")
-    parser.add_argument("--baseline", type=Path, help="output folder of `dvo baseline` to include")
-    parser.add_argument("--baseline-label", default="baseline", help="row name of the baseline")
-    parser.add_argument("--attention", action="store_true", help="attention and salience pictures of each run")
-    parser.add_argument("--plot-seed", help="plot only the sweep cells of this seed (and methods without one)")
-    args = parser.parse_args(argv)
-    report = build_report(args.inputs, args.out, args.baseline, args.baseline_label, args.attention, args.plot_seed)
-    print(f"dvo report: {report}")
-    return 0
-

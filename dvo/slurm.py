@@ -43,15 +43,16 @@ def parse_directives(items: list[str]) -> dict[str, str | None]:
     return out
 
 
-def batch_script(job_name: str, cells: list[int], output: Path, cell_command: list[str],
+def batch_script(job_name: str, cells: list[int], output: Path, cell_command: list[str], fit_args: list[str],
                  directives: dict[str, Any]) -> str:
-    """The sbatch script of an array job whose task `i` runs `cell_command` followed by `--cell i`.
+    """The sbatch script of an array job whose task `i` runs `cell_command --cell i -- fit_args`.
 
     Args:
         job_name: the job's name (the sweep's).
         cells: the grid indices to run.
         output: the tasks' log, `%A` (job) and `%a` (task) in its name.
         cell_command: the command line of one cell, without `--cell`.
+        fit_args: the arguments of every cell's `dvo fit` (after `--`).
         directives: further sbatch options, `{name: value or None for a flag}`.
     """
     merged = {"job-name": job_name, "array": ",".join(map(str, cells)), "output": str(output),
@@ -63,7 +64,7 @@ def batch_script(job_name: str, cells: list[int], output: Path, cell_command: li
         f"cd {shlex.quote(os.getcwd())}",
         'export OMP_NUM_THREADS="${OMP_NUM_THREADS:-${SLURM_CPUS_PER_TASK:-1}}"',
         "export WANDB_MODE=\"${WANDB_MODE:-offline}\"  # compute nodes rarely reach the internet: `wandb sync` later",
-        f'exec {shlex.join(cell_command)} --cell "$SLURM_ARRAY_TASK_ID"',
+        f'exec {shlex.join(cell_command)} --cell "$SLURM_ARRAY_TASK_ID" -- {shlex.join(fit_args)}'.rstrip(),
     ]
     return "\n".join(lines) + "\n"
 

@@ -1,4 +1,5 @@
-"""Trajectory files as torch tensors: the readers of `dvo.core.trajectory`, the writers, TUM association.
+"""Trajectory files as torch tensors: the readers of `dvo.core.trajectory`, the writers, TUM association,
+and the choice of a file format per dataset (`file_format`, `write_trajectory`).
 
 `read_kitti` / `read_tum` return the `Trajectory` of the numpy readers in `dvo.core.trajectory` (the one
 implementation of the formats, which `dvo evaluate` uses without torch) with float64 tensors;
@@ -17,8 +18,11 @@ from dvo.core import association
 from dvo.core import trajectory as files
 from dvo.core.association import MAX_DT
 from dvo.core.trajectory import KITTI_COLUMNS, Trajectory
+from dvo.datasets import TRAJECTORY_FORMATS, profile
+from dvo.errors import ConfigError
 
-__all__ = ["MAX_DT", "Trajectory", "associate", "read_kitti", "read_tum", "write_kitti", "write_tum"]
+__all__ = ["FORMATS", "MAX_DT", "Trajectory", "associate", "check_format", "file_format", "read_kitti", "read_tum",
+           "write_kitti", "write_trajectory", "write_tum"]
 
 _FLOAT_FORMAT = "%.17g"  # shortest format that round-trips every float64
 
@@ -65,3 +69,26 @@ def associate(
     a, b = (s.detach().cpu().double().numpy() for s in (stamps_a, stamps_b))
     index_a, index_b = association.associate(a, b, max_dt, offset)
     return torch.from_numpy(index_a), torch.from_numpy(index_b)
+
+
+FORMATS = ("auto", *TRAJECTORY_FORMATS)  # auto: the layout of each sequence's dataset
+
+
+def check_format(fmt: str) -> None:
+    """ConfigError unless `fmt` is one of FORMATS."""
+    if fmt not in FORMATS:
+        raise ConfigError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
+
+
+def file_format(fmt: str, dataset: str) -> str:
+    """`kitti` or `tum`, the file format of a sequence of `dataset` under the choice `fmt` (see FORMATS)."""
+    check_format(fmt)
+    return profile(dataset).trajectory.name if fmt == "auto" else fmt
+
+
+def write_trajectory(path: str | Path, trajectory: Trajectory, fmt: str) -> Path:
+    """Write `trajectory` as a `kitti` or `tum` file at `path` (parents created); returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    TRAJECTORY_FORMATS[fmt].write(path, trajectory)
+    return path

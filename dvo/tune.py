@@ -1,4 +1,4 @@
-"""`dvo tune conf/tune/NAME.yaml`: hyperparameter search with Optuna.
+"""Hyperparameter search with Optuna (`dvo tune conf/tune/NAME.yaml`).
 
 A search file:
 
@@ -23,13 +23,13 @@ same parameters and run, which resumes from its `last.ckpt`. A trial whose run f
 interrupted with Ctrl-C, stays failed and is not counted.
 
 Space entries: `float` and `int` take `low` <= `high` and `log` (then `low` > 0), `categorical` takes
-`choices`. Options the command does not know go to every trial's `dvo fit`; they are parsed once, with
-the space's first point, before the study starts, so a mistyped option fails at once.
+`choices`. Arguments after `--` go to every trial's `dvo fit`; they are parsed once, with the space's first
+point, before the study starts, so a mistyped option fails at once. The command is `dvo.cli.tune`; this
+module reads search files and runs the study's workers.
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import socket
@@ -46,7 +46,7 @@ import sqlalchemy
 from optuna.trial import FrozenTrial, TrialState
 
 from dvo.errors import ConfigError, FormatError
-from dvo.runner import RunSpec, check_options, execute, read_run_file
+from dvo.runner import RunSpec, execute, read_run_file
 
 # Keys of each kind of search-space entry besides `type`: (required, optional).
 _ENTRY_KEYS = {"float": (("low", "high"), ("log",)), "int": (("low", "high"), ("log",)),
@@ -169,7 +169,7 @@ def open_study(search: Search, storage: str, heartbeat: int) -> optuna.Study:
         ConfigError: the URL is malformed, its database driver is not installed, or the database cannot be
             reached.
     """
-    shown = _shown(storage)
+    shown = shown_storage(storage)
     try:
         with _quiet_experimental():
             rdb = optuna.storages.RDBStorage(storage, heartbeat_interval=heartbeat,
@@ -187,7 +187,7 @@ def open_study(search: Search, storage: str, heartbeat: int) -> optuna.Study:
         raise ConfigError(f"--storage {shown}: cannot open the study database: {reason}") from err
 
 
-def _shown(storage: str) -> str:
+def shown_storage(storage: str) -> str:
     """The URL without its password, for messages."""
     try:
         return sqlalchemy.engine.make_url(storage).render_as_string(hide_password=True)
@@ -208,11 +208,13 @@ def _fail_stale(study: optuna.Study) -> None:
         optuna.storages.fail_stale_trials(study)
 
 
-def _complete(study: optuna.Study) -> int:
+def complete_trials(study: optuna.Study) -> int:
+    """The number of complete trials of the study."""
     return len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
 
 
-def _objective(search: Search, trials: int, extra: list[str], runs_dir: str) -> Callable[[optuna.Trial], float]:
+def trial_objective(search: Search, trials: int, extra: list[str], runs_dir: str
+                    ) -> Callable[[optuna.Trial], float]:
     """A trial: pruned at once if the trials before it fill the count, else its run's metric."""
 
     def objective(trial: optuna.Trial) -> float:
@@ -242,7 +244,7 @@ def work(study: optuna.Study, objective: Callable[[optuna.Trial], float], trials
 
     Each trial's TPE sampler is seeded with `seed` plus the study's trial count: one worker repeats its
     study, and workers sharing one do not draw the same sequence of points."""
-    while _complete(study) < trials:
+    while complete_trials(study) < trials:
         _fail_stale(study)
         if len(counted_runs(study)) < trials or study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
             with _quiet_experimental():
@@ -251,31 +253,3 @@ def work(study: optuna.Study, objective: Callable[[optuna.Trial], float], trials
             study.optimize(objective, n_trials=1, catch=())
         else:
             time.sleep(heartbeat)
-
-
-def main(argv: list[str]) -> int:
-    parser = argparse.ArgumentParser(prog="dvo tune", description=__doc__.split("\n\n")[0])
-    parser.add_argument("search", help="search file, e.g. conf/tune/demo.yaml")
-    parser.add_argument("--trials", type=int, required=True, help="complete trials wanted in the study")
-    parser.add_argument("--storage", default=None,
-                        help="SQLAlchemy URL of the study, e.g. postgresql://user@host/dvo (default: sqlite file)")
-    parser.add_argument("--heartbeat", type=int, default=60,
-                        help="seconds between a running trial's heartbeats; silent for twice that: retried")
-    parser.add_argument("--runs-dir", default="runs", help="folder of the run directories")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the TPE sampler (plus the trial count)")
-    args, extra = parser.parse_known_args(argv)
-    if args.heartbeat < 1:
-        raise ConfigError(f"--heartbeat must be at least 1 second, got {args.heartbeat}")
-    search = Search.load(args.search)
-    check_options([search.spec(f"{search.name}-t0", search.first_point(), extra, args.runs_dir)], Path(args.search))
-    folder = Path(args.runs_dir) / search.name
-    folder.mkdir(parents=True, exist_ok=True)
-    storage = args.storage or f"sqlite:///{folder / 'study.db'}"
-    study = open_study(search, storage, args.heartbeat)
-    done = _complete(study)
-    print(f"dvo tune {search.name}: {done} trials complete, running {max(0, args.trials - done)} more "
-          f"({_shown(storage)})", flush=True)
-    work(study, _objective(search, args.trials, extra, args.runs_dir), args.trials, args.heartbeat, args.seed)
-    best = study.best_trial
-    print(f"best trial {best.number}: {search.metric} = {best.value:.4f}, params {best.params}")
-    return 0

@@ -10,13 +10,13 @@ from dvo.cli import main
 
 METRICS = ("t_rel", "r_rel", "ate")
 CALLBACKS = [
-    "--trainer.callbacks+=dvo.lit.callbacks.SeqLenSweep",
+    "--trainer.callbacks+=dvo.lit.callbacks.SeqLenValidation",
     "--trainer.callbacks.lengths=[3, 5]",
-    "--trainer.callbacks+=dvo.lit.callbacks.AttentionAblationSweep",
+    "--trainer.callbacks+=dvo.lit.callbacks.AttentionAblationValidation",
 ]
 
 
-def test_sweep_callbacks_log_their_tables_into_the_run_metrics(tiny_fit_args):
+def test_extra_validations_log_their_tables_into_the_run_metrics(tiny_fit_args):
     args = [*tiny_fit_args, "--trainer.max_steps", "3", "--name", "sweeps", *CALLBACKS,
             "--model.init_args.network.init_args.theta_trans", "0.6",  # several slots to attend to
             # Refining's own pose, not a correction that starts near 0 and hides the attention after 3 steps

@@ -52,8 +52,68 @@ def test_a_closed_stdout_exits_quietly_and_the_files_are_still_written(command, 
 
 def test_the_architecture_page_lists_every_command():
     """docs/architecture.md's command table names each `dvo` subcommand with its module, and nothing else."""
-    from dvo.cli import COMMANDS
+    from dvo.cli import COMMANDS, command_module
 
     page = (Path(__file__).parents[1] / "docs" / "architecture.md").read_text()
     listed = dict(re.findall(r"^\| `dvo ([a-z-]+)(?: prepare)?` \| `([\w.]+)`", page, re.MULTILINE))
-    assert listed == {name: module for name, (module, _) in COMMANDS.items()}
+    assert listed == {name: command_module(name).__name__ for name in COMMANDS}
+
+
+def _imports(path: Path) -> set[str]:
+    """The dvo modules a source file imports (`import a.b`, `from a.b import c` as a.b and a.b.c)."""
+    import ast
+
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            names |= {node.module, *(f"{node.module}.{alias.name}" for alias in node.names)}
+    return {name for name in names if name == "dvo" or name.startswith("dvo.")}
+
+
+def test_the_command_line_is_imported_by_nothing_and_no_command_imports_another():
+    """Library code never reaches up into `dvo.cli`; a command uses the library and the shared argument types."""
+    from dvo.cli import COMMANDS, command_module
+
+    package = Path(__file__).parents[1] / "dvo"
+    commands = {command_module(name).__name__ for name in COMMANDS}
+    for path in sorted(package.rglob("*.py")):
+        module = ".".join(path.relative_to(package.parent).with_suffix("").parts)
+        imported = {name for name in _imports(path) if name == "dvo.cli" or name.startswith("dvo.cli.")}
+        if not module.startswith("dvo.cli"):
+            assert not imported, f"{path} imports the command line: {sorted(imported)}"
+        elif module in commands:
+            others = {name for name in imported if not name.startswith("dvo.cli.arguments")}
+            assert not others, f"{path} imports other commands: {sorted(others)}"
+
+
+@pytest.mark.parametrize("name", ["evaluate", "synth", "data", "predict-seq", "export", "demo", "sweep", "tune",
+                                  "report", "baseline"])
+def test_every_command_follows_the_convention(name, capsys):
+    """Each registered command has a docstring, `add_arguments` and `run`, and answers `--help`."""
+    from dvo.cli import COMMANDS, command_module, main
+
+    module = command_module(name)
+    assert name in COMMANDS and module.__doc__ and callable(module.add_arguments) and callable(module.run)
+    with pytest.raises(SystemExit) as exit_:
+        main([name, "--help"])
+    assert exit_.value.code == 0 and f"usage: dvo {name}" in capsys.readouterr().out
+
+
+def test_fit_arguments_go_after_the_separator_only(tmp_path, capsys):
+    """`dvo sweep FILE --trainer.x` is refused (dvo fit's options go after `--`); a command that starts no runs
+    refuses `--` arguments."""
+    from dvo.cli import main
+
+    sweep = tmp_path / "s.yaml"
+    sweep.write_text("name: s\nconfigs: [conf/demo.yaml]\ngrid:\n  seed_everything: [0]\n")
+    with pytest.raises(SystemExit) as exit_:
+        main(["sweep", str(sweep), "--dry-run", "--trainer.max_steps", "3"])
+    assert exit_.value.code == 2 and "unrecognized arguments: --trainer.max_steps 3" in capsys.readouterr().err
+    assert main(["sweep", str(sweep), "--dry-run", "--runs-dir", str(tmp_path / "runs"), "--",
+                 "--trainer.max_steps", "3"]) == 0
+    assert "--trainer.max_steps 3" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exit_:
+        main(["evaluate", "--format", "kitti", "--", "--gt", "x"])
+    assert exit_.value.code == 2 and "unrecognized arguments" in capsys.readouterr().err

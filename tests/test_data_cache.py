@@ -7,9 +7,9 @@ import os
 import numpy as np
 import pytest
 
+from dvo.cli import main as dvo
 from dvo.data import kitti
 from dvo.data.cache import FrameCache
-from dvo.data.prepare_cli import main
 from dvo.data.sequence import SequenceReader
 from dvo.errors import DataError
 from tests.data.kitti.data import write_kitti
@@ -70,7 +70,7 @@ def test_prepare_cli(tmp_path, capsys):
     write_kitti(tmp_path / "kitti")
     argv = ["prepare", "--dataset", "kitti", "--root", str(tmp_path / "kitti"), "--size", "8x12",
             "--cache-dir", str(tmp_path / "cache")]
-    assert main(argv) == 0 and main(argv) == 0
+    assert dvo(["data", *argv]) == 0 and dvo(["data", *argv]) == 0
     out = capsys.readouterr().out.splitlines()
     assert "built in" in out[0] and "up to date" in out[1]
     manifest = json.loads(next((tmp_path / "cache").glob("*.json")).read_text())
@@ -81,7 +81,7 @@ def _prepare(tmp_path, capsys) -> str:
     """`dvo data prepare` of the test KITTI sequence 00 at 8x12: its one output line."""
     argv = ["prepare", "--dataset", "kitti", "--root", str(tmp_path / "kitti"), "--size", "8x12",
             "--cache-dir", str(tmp_path / "cache")]
-    assert main(argv) == 0
+    assert dvo(["data", *argv]) == 0
     (line,) = capsys.readouterr().out.splitlines()
     return line
 

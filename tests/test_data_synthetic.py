@@ -6,9 +6,9 @@ import pytest
 import torch
 from matplotlib.path import Path as Polygon
 
+from dvo.cli import main as dvo
 from dvo.data import kitti, tum
 from dvo.data.images import read_rgb
-from dvo.data.synth_cli import main
 from dvo.data.synthetic import (
     Scene,
     SyntheticSequence,
@@ -88,7 +88,7 @@ def test_car_motion_is_kitti_like():
 def test_cli_writes_the_real_layouts(tmp_path, layout, motion):
     argv = ["--out", str(tmp_path), "--layout", layout, "--sequences", "2", "--frames", "6", "--size", "16x32",
             "--seed", "1", "--motion", motion]
-    assert main(argv) == 0
+    assert dvo(["synth", *argv]) == 0
     if layout == "kitti":
         sequence = kitti.read_sequence(tmp_path, "01")
         assert (tmp_path / "sequences" / "01" / "image_2" / "000005.png").is_file()
@@ -103,9 +103,9 @@ def test_cli_writes_the_real_layouts(tmp_path, layout, motion):
 
 def test_cli_rejects_bad_options(tmp_path):
     with pytest.raises(SystemExit):
-        main(["--out", str(tmp_path), "--size", "16by32"])
+        dvo(["synth", "--out", str(tmp_path), "--size", "16by32"])
     with pytest.raises(SystemExit):
-        main(["--out", str(tmp_path), "--textureless-fraction", "1.5"])
+        dvo(["synth", "--out", str(tmp_path), "--textureless-fraction", "1.5"])
 
 
 def test_parallel_rendering_writes_the_same_files(tmp_path) -> None:

@@ -102,11 +102,11 @@ def test_an_unknown_dataset_is_a_one_line_error_naming_the_known_ones() -> None:
 
 
 def test_choice_lists_come_from_the_registry() -> None:
-    from dvo.data.select import DATASETS
+    from dvo.cli.arguments import DATASETS
     from dvo.data.synthetic import LAYOUTS
-    from dvo.evaluate import FORMATS, POOLED_LABEL
-    from dvo.lit.prediction import FORMATS as WRITE_FORMATS
+    from dvo.evaluation import FORMATS, POOLED_LABEL
     from dvo.lit.vo_module import PAPER_ROTATION_WEIGHT
+    from dvo.trajectory import FORMATS as WRITE_FORMATS
 
     assert DATASETS == FORMATS == LAYOUTS == ("kitti", "tum") and WRITE_FORMATS == ("auto", "kitti", "tum")
     assert PAPER_ROTATION_WEIGHT == {"kitti": 100.0, "tum": 1.0}

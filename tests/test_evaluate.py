@@ -14,7 +14,7 @@ import pytest
 import torch
 
 from dvo.cli import main
-from dvo.evaluate import AVERAGE_LABEL, POOLED_LABEL, evaluate_kitti
+from dvo.evaluation import AVERAGE_LABEL, POOLED_LABEL, evaluate_kitti
 from dvo.metrics import AbsoluteTrajectoryError, AlignMode
 from dvo.trajectory import read_kitti
 

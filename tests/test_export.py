@@ -19,8 +19,8 @@ from dvo.errors import DataError
 from dvo.export import ExportMetadata, load_exported, run_exported
 from dvo.export.metadata import METADATA_KEY
 from dvo.export.program import ExportFormat, WindowStep, write_program
+from dvo.inference import instantiate
 from dvo.model import AdaptiveMemoryVO, StreamingVO
-from dvo.predict_cli import instantiate
 from dvo.trajectory import read_kitti
 
 H, W, T = 64, 192, 5

@@ -19,7 +19,7 @@ from torchmetrics.utilities import dim_zero_cat
 
 from dvo import geometry
 from dvo.core.align import degeneracy, umeyama
-from dvo.evaluate import evaluate_kitti, evaluate_tum
+from dvo.evaluation import evaluate_kitti, evaluate_tum
 from dvo.metrics import (
     AbsoluteTrajectoryError,
     FlowEPE,

@@ -1,4 +1,4 @@
-"""Prediction: the StreamingVO window hook, `dvo predict` with TrajectoryWriter, `dvo.predict_cli` on synthetic
+"""Prediction: the StreamingVO window hook, `dvo predict` with TrajectoryWriter, `dvo predict-seq` on synthetic
 and real KITTI 06 / TUM fr1/rpy frames, files the metrics read back."""
 
 import json
@@ -12,12 +12,11 @@ import yaml
 from dvo.attention import AttentionRecord
 from dvo.cli import main as dvo
 from dvo.errors import DataError
-from dvo.evaluate import evaluate_kitti, evaluate_tum
-from dvo.lit.prediction import TrajectoryWriter, file_format
+from dvo.evaluation import evaluate_kitti, evaluate_tum
+from dvo.inference import load_module
+from dvo.lit.prediction import TrajectoryWriter
 from dvo.model import AdaptiveMemoryVO, StreamingVO
-from dvo.predict_cli import load_module
-from dvo.predict_cli import main as predict_seq
-from dvo.trajectory import Trajectory, read_kitti, read_tum
+from dvo.trajectory import Trajectory, file_format, read_kitti, read_tum
 from tests.conftest import DEMO_CONFIG
 
 
@@ -80,7 +79,7 @@ def test_predict_seq_on_synthetic_with_attention(run: Path, tiny_synthetic: dict
     root = next(Path(tiny_synthetic["root"]).glob("kitti-car-3x160-*"))  # the fixture's set, not another test's
     argv = ["--ckpt", str(run / "checkpoints" / "last.ckpt"), "--dataset", "kitti", "--root", str(root),
             "--sequences", "02", "--out", str(tmp_path), "--chunk", "7", "--save-attention"]
-    assert predict_seq(argv) == 0
+    assert dvo(["predict-seq", *argv]) == 0
     frames = int(tiny_synthetic["frames"])
     assert len(read_kitti(tmp_path / "02.txt")) == frames
     summary = json.loads((tmp_path / "02.json").read_text())
@@ -97,7 +96,7 @@ def _kitti_06(shared_data: Path, out: Path, run: Path) -> tuple[Trajectory, Traj
     root = shared_data / "kitti" / "dataset"
     argv = ["--ckpt", str(run / "checkpoints" / "last.ckpt"), "--dataset", "kitti", "--root", str(root),
             "--sequences", "06", "--camera", "image_0", "--size", "64x192", "--out", str(out)]
-    assert predict_seq(argv) == 0
+    assert dvo(["predict-seq", *argv]) == 0
     return read_kitti(root / "poses" / "06.txt"), read_kitti(out / "06.txt")
 
 
@@ -115,7 +114,7 @@ def test_real_kitti_without_ground_truth(shared_data: Path, run: Path, tmp_path:
     (root / "sequences" / "11").symlink_to(shared_data / "kitti" / "dataset" / "sequences" / "06")
     argv = ["--ckpt", str(run / "checkpoints" / "last.ckpt"), "--dataset", "kitti", "--root", str(root),
             "--sequences", "11", "--camera", "image_0", "--out", str(tmp_path / "out")]
-    assert predict_seq(argv) == 0
+    assert dvo(["predict-seq", *argv]) == 0
     assert len(read_kitti(tmp_path / "out" / "11.txt")) == 51
 
 
@@ -125,7 +124,7 @@ def test_real_tum_rpy_end_to_end(shared_data: Path, run: Path, tmp_path: Path) -
     name = "rgbd_dataset_freiburg1_rpy"
     argv = ["--ckpt", str(run / "checkpoints" / "last.ckpt"), "--dataset", "tum", "--root",
             str(shared_data / "tum"), "--sequences", name, "--size", "64x64", "--out", str(tmp_path)]
-    assert predict_seq(argv) == 0
+    assert dvo(["predict-seq", *argv]) == 0
     est = read_tum(tmp_path / f"{name}.txt")
     sequence = read_sequence(shared_data / "tum" / name)
     np.testing.assert_array_equal(est.timestamps.numpy(), sequence.timestamps)  # the frames' own stamps

@@ -10,10 +10,9 @@ import numpy as np
 import pytest
 import yaml
 
-from dvo.baseline import main as baseline
+from dvo.cli import main as dvo
 from dvo.errors import DataError
 from dvo.report import LOST, Method, average, build_report, collect, seed_tables
-from dvo.sweep import main as sweep
 from tests.conftest import DEMO_CONFIG
 
 FRAMES = 150  # > 100 m of car motion: KITTI drift has segments
@@ -29,7 +28,7 @@ def _tiny_sweep(folder: Path, name: str, data: dict[str, str], modes: list[str],
             "grid": {"model.init_args.network.init_args.mode": modes},
             "labels": {"model.init_args.network.init_args.mode": "mode="}, "test": False}
     (folder / f"{name}.yaml").write_text(yaml.safe_dump(spec))
-    assert sweep([str(folder / f"{name}.yaml"), "--runs-dir", str(folder / "runs")]) == 0
+    assert dvo(["sweep", str(folder / f"{name}.yaml"), "--runs-dir", str(folder / "runs")]) == 0
     return folder / "runs" / name
 
 
@@ -44,7 +43,7 @@ def swept(tiny_synthetic: dict[str, str], tmp_path_factory: pytest.TempPathFacto
 def baseline_dir(tiny_synthetic: dict[str, str], swept: Path) -> Path:
     root = next(Path(tiny_synthetic["root"]).glob(f"kitti-*-3x{FRAMES}-*"))
     out = swept.parent / "baseline"
-    assert baseline(["--dataset", "kitti", "--root", str(root), "--sequences", "02", "--out", str(out)]) == 0
+    assert dvo(["baseline", "--dataset", "kitti", "--root", str(root), "--sequences", "02", "--out", str(out)]) == 0
     return out
 
 

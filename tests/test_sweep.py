@@ -13,6 +13,7 @@ import yaml
 
 from dvo import sweep, tune
 from dvo.cli import main
+from dvo.cli import sweep as sweep_command
 
 
 def _grid(tmp_path: Path) -> Path:
@@ -26,8 +27,8 @@ def _grid(tmp_path: Path) -> Path:
 def launched(monkeypatch: pytest.MonkeyPatch) -> list[tuple[str, str | None]]:
     """Cells 'run' by recording their name and the OMP_NUM_THREADS they would inherit."""
     seen = []
-    monkeypatch.setattr(sweep, "is_finished", lambda spec: False)
-    monkeypatch.setattr(sweep, "execute", lambda spec: seen.append((spec.name, os.environ.get("OMP_NUM_THREADS"))))
+    monkeypatch.setattr(sweep_command, "is_finished", lambda spec: False)
+    monkeypatch.setattr(sweep_command, "execute", lambda spec: seen.append((spec.name, os.environ.get("OMP_NUM_THREADS"))))
     monkeypatch.setattr(os, "cpu_count", lambda: 4)  # dvo.runner.shared_cores divides them
     monkeypatch.setenv("OMP_NUM_THREADS", "restored after the test")
     return seen
@@ -35,19 +36,19 @@ def launched(monkeypatch: pytest.MonkeyPatch) -> list[tuple[str, str | None]]:
 
 def test_parallel_cells_share_the_cores(launched, monkeypatch, tmp_path) -> None:
     monkeypatch.delenv("OMP_NUM_THREADS")
-    assert sweep.main([str(_grid(tmp_path)), "--runs-dir", str(tmp_path / "runs"), "--jobs", "2"]) == 0
+    assert main(["sweep", str(_grid(tmp_path)), "--runs-dir", str(tmp_path / "runs"), "--jobs", "2"]) == 0
     assert sorted(launched) == [("grid-seed_everything0", "2"), ("grid-seed_everything1", "2")]
 
 
 def test_threads_the_user_set_are_kept(launched, tmp_path) -> None:
     os.environ["OMP_NUM_THREADS"] = "3"
-    sweep.main([str(_grid(tmp_path)), "--runs-dir", str(tmp_path / "runs"), "--jobs", "2"])
+    main(["sweep", str(_grid(tmp_path)), "--runs-dir", str(tmp_path / "runs"), "--jobs", "2"])
     assert {threads for _, threads in launched} == {"3"}
 
 
 def test_one_job_leaves_the_threads_alone(launched, monkeypatch, tmp_path) -> None:
     monkeypatch.delenv("OMP_NUM_THREADS")
-    sweep.main([str(_grid(tmp_path)), "--runs-dir", str(tmp_path / "runs")])
+    main(["sweep", str(_grid(tmp_path)), "--runs-dir", str(tmp_path / "runs")])
     assert {threads for _, threads in launched} == {None}
 
 
@@ -104,7 +105,8 @@ def test_bad_search_space_entries_name_the_key(entry, message, tmp_path, capsys)
 def test_a_mistyped_sweep_option_fails_before_any_cell_runs(launched, tmp_path, capsys) -> None:
     grid = _grid(tmp_path)
     before = grid.read_bytes()
-    code, err = _dvo(["sweep", str(grid), "--runs-dir", str(tmp_path / "runs"), "--trainer.max_stepz", "3"], capsys)
+    code, err = _dvo(["sweep", str(grid), "--runs-dir", str(tmp_path / "runs"), "--", "--trainer.max_stepz", "3"],
+                     capsys)
     assert code == 2 and len(err.splitlines()) == 1
     assert f"{grid}: run grid-seed_everything0: `dvo fit` refuses its options: unrecognized arguments: " \
            "--trainer.max_stepz 3" in err
@@ -115,7 +117,7 @@ def test_a_mistyped_tune_option_fails_before_the_study_is_created(tmp_path, caps
     search = _file(tmp_path, "name: s\nconfigs: [conf/demo.yaml]\nspace:\n"
                              "  model.init_args.lr: {type: float, low: 1.0e-5, high: 1.0e-3, log: true}\n")
     code, err = _dvo(["tune", str(search), "--trials", "1", "--runs-dir", str(tmp_path / "runs"),
-                      "--model.init_args.lrr", "1"], capsys)
+                      "--", "--model.init_args.lrr", "1"], capsys)
     assert code == 2 and "Parser key \"model\": dvo.lit.vo_module.VOModule: Option 'lrr' is not accepted" in err
     assert not (tmp_path / "runs").exists()
 
@@ -151,7 +153,7 @@ def test_failed_and_surplus_trials_do_not_count(tmp_path) -> None:
     study.tell(study.ask(), state=optuna.trial.TrialState.PRUNED)
     running = study.ask()
     assert tune.counted_runs(study) == ["s-t0", "s-t3"]
-    objective = tune._objective(tune.Search("s", ["conf/demo.yaml"], {}), 2, [], str(tmp_path / "runs"))
+    objective = tune.trial_objective(tune.Search("s", ["conf/demo.yaml"], {}), 2, [], str(tmp_path / "runs"))
     study.tell(running, 2.0)
     with pytest.raises(optuna.TrialPruned, match="the trials before s-t4 fill the 2 wanted"):
         objective(study.ask())

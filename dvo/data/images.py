@@ -12,14 +12,6 @@ from dvo.errors import DataError
 RGB_CHANNELS = 3
 
 
-def parse_size(text: str) -> tuple[int, int]:
-    """`"HxW"` -> `(H, W)`; raises ValueError on anything else (argparse turns it into a usage error)."""
-    parts = text.lower().split("x")
-    if len(parts) != 2 or not all(p.isdigit() and int(p) > 0 for p in parts):
-        raise ValueError(f"size must be HxW with positive integers, got {text!r}")
-    return int(parts[0]), int(parts[1])
-
-
 def image_size(path: Path) -> tuple[int, int]:
     """`(H, W)` of the image file at `path` (decodes it)."""
     return read_rgb(path).shape[:2]

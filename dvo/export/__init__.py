@@ -1,4 +1,4 @@
-"""Deployable programs of the streaming network: `dvo export` writes them (`dvo.export.cli`), `run_exported`
+"""Deployable programs of the streaming network: `dvo export` writes them (`dvo.export.checkpoint`), `run_exported`
 runs them with numpy and onnxruntime or torch alone (docs/prediction.md, "Exporting")."""
 
 from dvo.export.metadata import ExportMetadata

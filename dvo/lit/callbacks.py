@@ -1,6 +1,6 @@
-"""Callbacks: run results for sweeps, and the sequence-length and attention-ablation sweeps.
+"""Callbacks: run results, the last checkpoint, and extra validations at other window lengths or ablations.
 
-The two sweep callbacks re-run the validation sequences after each validation with other settings
+The two extra validations re-run the validation sequences after each validation with other settings
 (window length; temporal or spatial attention switched off) and log one table per validation:
 `val_seq_len/T{n}/{metric}` and `val_ablation/{mode}/{metric}` scalars plus a wandb table when wandb
 logs the run.
@@ -26,7 +26,7 @@ from lightning.pytorch.trainer.states import TrainerFn
 from lightning.pytorch.utilities.exceptions import SIGTERMException
 
 from dvo.jsonfile import write_json
-from dvo.lit.evaluation import evaluate_sequences
+from dvo.lit.sequence_metrics import evaluate_sequences
 from dvo.model.network import Mode
 
 if TYPE_CHECKING:
@@ -188,7 +188,7 @@ class ResultsCallback(L.Callback):
                 self._reached = {"step": trainer.global_step, "seconds": round(time.perf_counter() - self._start, 1)}
 
 
-class _SweepCallback(L.Callback):
+class _ExtraValidation(L.Callback):
     """Evaluates the validation sequences under several settings after each validation epoch."""
 
     table_name = ""
@@ -211,7 +211,7 @@ class _SweepCallback(L.Callback):
                 logger.log_table(key=self.table_name, columns=["setting", *columns], data=data)
 
 
-class SeqLenSweep(_SweepCallback):
+class SeqLenValidation(_ExtraValidation):
     """Validation at several window lengths (paper: 5, 7, 9, 11 frames)."""
 
     table_name = "val_seq_len"
@@ -223,7 +223,7 @@ class SeqLenSweep(_SweepCallback):
         return [(f"T{n}", {"seq_len": n}) for n in self.lengths]
 
 
-class AttentionAblationSweep(_SweepCallback):
+class AttentionAblationValidation(_ExtraValidation):
     """Validation of a `full` network with temporal or spatial attention switched off."""
 
     table_name = "val_ablation"

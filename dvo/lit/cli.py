@@ -101,20 +101,24 @@ class DvoCLI(LightningCLI):
             return advice + f"resume from another checkpoint of the run: --ckpt_path {others[0]}"
         return advice + "relaunch to train the run from the start"
 
-    def _instantiate_trainer(self, config: dict[str, Any], callbacks: list[Callback]) -> Trainer:
+    def instantiate_trainer(self, **kwargs: Any) -> Trainer:
+        """The Trainer of the parsed options, with the run directory's loggers, checkpoints and results."""
+        trainer = self.config_init[self.subcommand]["trainer"]  # the parsed options, classes instantiated
         cfg = self.config[self.subcommand]
-        config["default_root_dir"] = str(self.run.root)
-        # dvo's loaders shard and resume their own sampling (dvo.data.resumable).
-        config["use_distributed_sampler"] = False
-        if config.get("logger") in (None, True):
-            config["logger"] = self._loggers(cfg)
-        plugins = config.get("plugins") or []
-        config["plugins"] = [*plugins, AtomicCheckpointIO()] if isinstance(plugins, list) else plugins
-        callbacks = [*callbacks, *self._checkpoints(cfg.save_every_n_steps)]
-        given = [*callbacks, *(config.get("callbacks") or [])]
-        if config.get("enable_progress_bar") is not False and not any(isinstance(c, ProgressBar) for c in given):
+        given = trainer.get("callbacks") or []
+        callbacks = [*(given if isinstance(given, list) else [given]), *self._checkpoints(cfg.save_every_n_steps)]
+        if trainer.get("enable_progress_bar") is not False and not any(isinstance(c, ProgressBar) for c in callbacks):
             callbacks.append(StepProgressBar())
-        return super()._instantiate_trainer(config, callbacks)
+        logger = trainer.get("logger")
+        plugins = trainer.get("plugins") or []
+        return super().instantiate_trainer(
+            default_root_dir=str(self.run.root),
+            use_distributed_sampler=False,  # dvo's loaders shard and resume their own sampling (dvo.data.resumable)
+            logger=self._loggers(cfg) if logger in (None, True) else logger,
+            plugins=[*plugins, AtomicCheckpointIO()] if isinstance(plugins, list) else plugins,
+            callbacks=callbacks,
+            **kwargs,
+        )
 
     def _loggers(self, cfg: Namespace) -> list[Logger]:
         # One CSV folder per launch (csv/version_N/metrics.csv): CSVLogger rewrites an existing file.

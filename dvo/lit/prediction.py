@@ -16,32 +16,9 @@ from typing import Any
 import lightning as L
 from lightning.pytorch.callbacks import BasePredictionWriter
 
-from dvo.datasets import TRAJECTORY_FORMATS, profile
-from dvo.errors import ConfigError
-from dvo.trajectory import Trajectory
+from dvo.trajectory import Trajectory, check_format, file_format, write_trajectory
 
-FORMATS = ("auto", *TRAJECTORY_FORMATS)  # auto: the layout of each sequence's dataset
 PREDICTIONS_DIR = "predictions"  # inside the run directory
-
-
-def _check_format(fmt: str) -> None:
-    """ConfigError unless `fmt` is one of FORMATS."""
-    if fmt not in FORMATS:
-        raise ConfigError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
-
-
-def file_format(fmt: str, dataset: str) -> str:
-    """`kitti` or `tum`, the file format of a sequence of `dataset` under the choice `fmt` (see FORMATS)."""
-    _check_format(fmt)
-    return profile(dataset).trajectory.name if fmt == "auto" else fmt
-
-
-def write_trajectory(path: str | Path, trajectory: Trajectory, fmt: str) -> Path:
-    """Write `trajectory` as a `kitti` or `tum` file at `path` (parents created); returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    TRAJECTORY_FORMATS[fmt].write(path, trajectory)
-    return path
 
 
 class TrajectoryWriter(BasePredictionWriter):
@@ -54,7 +31,7 @@ class TrajectoryWriter(BasePredictionWriter):
 
     def __init__(self, out_dir: str | None = None, format: str = "auto") -> None:
         super().__init__(write_interval="batch")
-        _check_format(format)
+        check_format(format)
         self.out_dir, self.format = out_dir, format
         self.written: list[Path] = []
 

@@ -22,9 +22,9 @@ from dvo.data.augment import Augmentation
 from dvo.datasets import PROFILES, profile
 from dvo.errors import ConfigError
 from dvo.jsonfile import write_json
-from dvo.lit.evaluation import SequenceMetrics
 from dvo.lit.memory_usage import MemoryUsage
 from dvo.lit.optim import OptimConfig
+from dvo.lit.sequence_metrics import SequenceMetrics
 from dvo.model.losses import LossKind, LossWeights, Penalty, standardized_loss, vo_loss
 from dvo.model.network import AdaptiveMemoryVO, VOOutput, choice
 from dvo.model.streaming import StreamingVO

@@ -13,10 +13,10 @@ import argparse
 import time
 from pathlib import Path
 
+from dvo.cli.arguments import parse_size
 from dvo.data import tum
 from dvo.data.cache import FrameCache
 from dvo.data.datamodules import DEFAULT_CACHE_DIR
-from dvo.data.images import parse_size
 from dvo.data.sequence import Sequence
 from dvo.datasets import PROFILES, profile
 
@@ -25,8 +25,7 @@ def _read(args: argparse.Namespace, name: str) -> Sequence:
     return profile(args.dataset).read_sequence(Path(args.root), name, args.camera, args.missing_gt)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="dvo data", description=__doc__.splitlines()[0])
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     commands = parser.add_subparsers(dest="command", required=True)
     prepare = commands.add_parser("prepare", help="build the frame cache")
     prepare.add_argument("--dataset", choices=tuple(PROFILES), required=True, help="layout of the root")
@@ -37,11 +36,9 @@ def build_parser() -> argparse.ArgumentParser:
     prepare.add_argument("--missing-gt", choices=tum.MISSING_GT_POLICIES, default="drop",
                          help="TUM frames without ground truth: drop them (reported) or fail")
     prepare.add_argument("--cache-dir", default=DEFAULT_CACHE_DIR, help="cache folder")
-    return parser
 
 
-def main(argv: list[str]) -> int:
-    args = build_parser().parse_args(argv)
+def run(args: argparse.Namespace) -> int:
     names = args.sequences or profile(args.dataset).list_sequences(Path(args.root))
     cache = FrameCache(args.cache_dir)
     for name in names:

@@ -1,20 +1,14 @@
-"""`dvo export`: the streaming network of a checkpoint as one deployable file.
+"""A checkpoint of `dvo fit` exported as its streaming network's window step (`dvo export`).
 
-    dvo export --ckpt RUN_OR_CKPT --format torch-export|onnx --out FILE [--config CONFIG] [--size HxW]
-               [--seq-len T] [--dataset NAME]
-
-The network is rebuilt as `dvo predict-seq` rebuilds it (`dvo.predict_cli.load_module`) and exported as its
+The network is rebuilt as `dvo predict-seq` rebuilds it (`dvo.inference.load_module`) and exported as its
 window step (`dvo.export.program`): T uint8 frames in, their T poses relative to the first out, in metres,
 with the target statistics, the memory thresholds and a `dvo.json` record (format version, image size,
-window, mode) inside. `dvo.export.run_exported` chains the windows into `dvo predict-seq`'s poses. After
-writing, the file is loaded and run on one window of random frames against the eager network, and the
-largest difference is printed.
+window, mode) inside. `dvo.export.run_exported` chains the windows into `dvo predict-seq`'s poses.
+`check_export` runs a written file on one window of random frames against the eager network.
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
 from pathlib import Path
 from typing import cast
 
@@ -23,14 +17,13 @@ import torch
 
 import dvo
 from dvo.checkpoint import resolve_checkpoint
-from dvo.data.images import parse_size
 from dvo.errors import ConfigError
 from dvo.export.metadata import FORMAT_VERSION, ExportMetadata
 from dvo.export.program import ExportFormat, WindowStep, write_program
 from dvo.export.runtime import load_exported
+from dvo.inference import load_module, run_config, trained_size
 from dvo.lit.vo_module import VOModule
 from dvo.model.network import choice
-from dvo.predict_cli import load_module, run_config, trained_size
 
 CHECK_SEED = 0  # of the random frames of the check after writing
 
@@ -89,29 +82,3 @@ def check_export(path: Path, step: WindowStep, seed: int = CHECK_SEED) -> float:
     with torch.no_grad():
         eager = step(torch.from_numpy(frames)).numpy()
     return float(np.abs(program(frames) - eager).max())
-
-
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="dvo export", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--ckpt", type=Path, required=True, help="checkpoint of `dvo fit`, or its run directory")
-    parser.add_argument("--format", choices=[f.value for f in ExportFormat], required=True)
-    parser.add_argument("--out", type=Path, required=True, help="file to write (.pt2 / .onnx)")
-    parser.add_argument("--config", type=Path, help="run configuration (default: <run>/config.yaml)")
-    parser.add_argument("--size", type=parse_size, help="HxW of the frames (default: the run's training size)")
-    parser.add_argument("--seq-len", type=int, help="window length T (default: the module's eval_seq_len)")
-    parser.add_argument("--dataset", help="dataset whose memory thresholds apply (runs with memory_thresholds)")
-    return parser
-
-
-def main(argv: list[str]) -> int:
-    args = _parser().parse_args(argv)
-    path, metadata, step = export_checkpoint(args.ckpt, args.format, args.out, args.config, args.size, args.seq_len,
-                                             args.dataset)
-    H, W = metadata.image_size
-    print(f"{path}: {args.format}, {metadata.mode}, windows of {metadata.window} frames of {H}x{W}, "
-          f"max |pose - eager| on random frames {check_export(path, step):.2e}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))

@@ -24,14 +24,15 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from dvo.errors import ConfigError
 from dvo.jsonfile import without_nan, write_json
 from dvo.lit.cli import lightning_main
 from dvo.lit.run import RunDir, RunResults
 
-CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
-CONF = CONF_DIR / "demo.yaml"
-PAIRS_CONF = CONF_DIR / "stages" / "demo_pairs.yaml"
-FLOW_CONF = CONF_DIR / "stages" / "demo_flow.yaml"
+FIT_ARGUMENTS = True  # `dvo demo -- --trainer.max_steps 20`: to every stage's `dvo fit` and `dvo test`
+CONF = Path("conf/demo.yaml")  # the project's presets, relative to its root (where `make demo` runs)
+PAIRS_CONF = Path("conf/stages/demo_pairs.yaml")
+FLOW_CONF = Path("conf/stages/demo_flow.yaml")
 QUANTITIES = ("t_rel", "r_rel", "speed_corr", "yaw_corr")
 # demo.json's Avg entry: the mean of the sequences (the paper's Avg row) of each quantity.
 AVERAGE_KEYS = {"t_rel": "test/t_rel_avg", "r_rel": "test/r_rel_avg", "speed_corr": "test/speed_corr",
@@ -63,27 +64,40 @@ def _table(untrained: dict[str, dict], trained: dict[str, dict]) -> Table:
     return table
 
 
-def main(argv: list[str]) -> int:
-    parser = argparse.ArgumentParser(prog="dvo demo", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--config", default=str(CONF), help="the preset of the last stage (the full network)")
-    parser.add_argument("--pairs-config", default=str(PAIRS_CONF), help="the preset of stage 1 (Tracking on pairs)")
-    parser.add_argument("--flow-config", default=str(FLOW_CONF), help="the preset of stage 0 (flow pretraining)")
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--config", type=Path, default=CONF, help="the preset of the last stage (the full network)")
+    parser.add_argument("--pairs-config", type=Path, default=PAIRS_CONF,
+                        help="the preset of stage 1 (Tracking on pairs)")
+    parser.add_argument("--flow-config", type=Path, default=FLOW_CONF, help="the preset of stage 0 (flow pretraining)")
     parser.add_argument("--runs-dir", default="runs")
-    args, extra = parser.parse_known_args(argv)
+
+
+def _check_presets(args: argparse.Namespace) -> None:
+    """ConfigError naming a preset file that is not there (the defaults are relative to the project's root)."""
+    for option, path in (("--config", args.config), ("--pairs-config", args.pairs_config),
+                         ("--flow-config", args.flow_config)):
+        if not path.is_file():
+            raise ConfigError(f"{path}: preset not found ({option}); run `dvo demo` in the project's root, where "
+                              f"conf/ is, or pass {option}")
+
+
+def run(args: argparse.Namespace) -> int:
+    _check_presets(args)
+    extra = args.fit_args
     console = Console()
     start = time.perf_counter()
     runs = Path(args.runs_dir)
     untrained, flow, pairs, trained = (RunDir(runs / name) for name in ("demo-untrained", "demo-flow", "demo-pairs",
                                                                          "demo"))
     common = ["--runs_dir", args.runs_dir, *extra]
-    final = ["--config", args.config, *common]
+    final = ["--config", str(args.config), *common]
     console.print("[bold]1/5[/] evaluating the untrained network (renders the synthetic data on first use)")
     lightning_main(["test", *final, "--name", untrained.name, "--wandb", "false"])
     console.print("[bold]2/5[/] stage 0: the encoder learns optical flow on rendered pairs (interrupted? the same "
                   "command resumes)")
-    lightning_main(["fit", "--config", args.flow_config, *common, "--name", flow.name])
+    lightning_main(["fit", "--config", str(args.flow_config), *common, "--name", flow.name])
     console.print("[bold]3/5[/] stage 1: Tracking on random pairs, from stage 0's encoder")
-    lightning_main(["fit", "--config", args.pairs_config, *common, "--name", pairs.name,
+    lightning_main(["fit", "--config", str(args.pairs_config), *common, "--name", pairs.name,
                     "--model.init_args.network.init_args.encoder_weights", str(flow.last_checkpoint)])
     console.print("[bold]4/5[/] stage 2: the full network on windows, from stage 1's weights")
     lightning_main(["fit", *final, "--name", trained.name, "--model.init_args.init_from", str(pairs.root)])

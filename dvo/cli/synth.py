@@ -16,46 +16,30 @@ from __future__ import annotations
 import argparse
 import time
 
-from dvo.data.images import parse_size
+from dvo.cli.arguments import fraction, parse_size, positive_int
 from dvo.data.synthetic import LAYOUTS, MOTIONS, generate, generate_flow
 from dvo.errors import ConfigError
 
 DEFAULT_PAIRS = 100
 
 
-def _fraction(text: str) -> float:
-    value = float(text)
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"must lie in [0, 1], got {text}")
-    return value
-
-
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return value
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="dvo synth", description=__doc__.splitlines()[0])
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="dataset root to write")
     parser.add_argument("--layout", choices=LAYOUTS, default="kitti", help="on-disk layout to mimic")
-    parser.add_argument("--sequences", type=_positive, default=3, help="number of sequences")
-    parser.add_argument("--frames", type=_positive, default=300, help="frames per sequence")
+    parser.add_argument("--sequences", type=positive_int, default=3, help="number of sequences")
+    parser.add_argument("--frames", type=positive_int, default=300, help="frames per sequence")
     parser.add_argument("--size", type=parse_size, default=(64, 192), help="image size HxW")
     parser.add_argument("--seed", type=int, default=0, help="seed of everything random")
     parser.add_argument("--motion", choices=sorted(MOTIONS), default="car",
                         help="car: street scene, 10 Hz; handheld: room, 30 Hz, abrupt jumps")
-    parser.add_argument("--textureless-fraction", type=_fraction, default=0.0,
+    parser.add_argument("--textureless-fraction", type=fraction, default=0.0,
                         help="share of each sequence (one stretch) rendered in flat colours")
     flow = parser.add_argument_group("flow pairs (FlyingChairs layout)")
     flow.add_argument("--flow", action="store_true", help="write image pairs with their exact optical flow")
-    flow.add_argument("--pairs", type=_positive, default=DEFAULT_PAIRS, help="number of pairs")
-    flow.add_argument("--gap", type=_positive, default=1, help="frames between the two images of a pair")
+    flow.add_argument("--pairs", type=positive_int, default=DEFAULT_PAIRS, help="number of pairs")
+    flow.add_argument("--gap", type=positive_int, default=1, help="frames between the two images of a pair")
     parser.add_argument("--force", action="store_true",
                         help="write into a non-empty --out (replacing same-named files; nothing is deleted)")
-    return parser
 
 
 def _flow(args: argparse.Namespace) -> None:
@@ -68,8 +52,7 @@ def _flow(args: argparse.Namespace) -> None:
           f"{summary.mean_flow:.1f} px, max {summary.max_flow:.1f} px, in {time.perf_counter() - start:.1f} s")
 
 
-def main(argv: list[str]) -> int:
-    args = build_parser().parse_args(argv)
+def run(args: argparse.Namespace) -> int:
     if args.flow:
         _flow(args)
         return 0

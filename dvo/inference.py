@@ -1,24 +1,19 @@
-"""`dvo predict-seq`: trajectories of whole sequences from a checkpoint, in constant memory.
+"""Inference from checkpoints of `dvo fit`: the module rebuilt from its run, whole sequences streamed through it.
 
-    dvo predict-seq --ckpt runs/x/checkpoints/last.ckpt --dataset kitti|tum --root ROOT --sequences 06 ...
-                    --out DIR [--camera image_0] [--size HxW] [--seq-len 11] [--format kitti|tum]
-                    [--chunk 100] [--device cpu] [--save-attention]
-
-The network is rebuilt from the run's `config.yaml` beside `checkpoints/` (or `--config`), its weights
-loaded from the checkpoint (`weights_only=True`). Frames are read in chunks of `--chunk` from the sequence
-(`SequenceReader.frames`) and streamed through `StreamingVO`, so memory stays flat however long the
-sequence; sequences without ground truth (KITTI 11-21) work alike. Per sequence `--out` gets `<seq>.txt`
+`load_module` rebuilds the network from the run's `config.yaml` beside `checkpoints/` (or a given config) and
+loads its weights with `weights_only=True`. `predict_reader` reads the frames of a sequence in chunks
+(`SequenceReader.frames`) and streams them through `StreamingVO`, so memory stays flat however long the
+sequence; sequences without ground truth (KITTI 11-21) work alike. `write_prediction` writes `<seq>.txt`
 (KITTI: one pose per frame; TUM: the frames' timestamps), `<seq>.json` (frames, seconds, frames/s, resident
-memory every `RSS_EVERY` frames) and with `--save-attention` `<seq>_attention.npz` (`dvo.attention`).
+memory every `RSS_EVERY` frames) and, with the attention recorded, `<seq>_attention.npz` (`dvo.attention`).
+`dvo predict-seq` (`dvo.cli.predict_seq`), `dvo export` and `dvo report` use them.
 """
 
 from __future__ import annotations
 
-import argparse
 import copy
 import json
 import resource
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,14 +27,11 @@ from rich.text import Text
 
 from dvo.attention import AttentionRecorder
 from dvo.checkpoint import load_foreign_checkpoint
-from dvo.data.images import parse_size
-from dvo.data.select import add_sequence_arguments, read
 from dvo.data.sequence import SequenceReader
-from dvo.errors import ConfigError, DataError
-from dvo.lit.prediction import FORMATS, file_format, write_trajectory
+from dvo.errors import DataError
 from dvo.lit.vo_module import VOModule
 from dvo.model.streaming import StreamingVO
-from dvo.trajectory import Trajectory
+from dvo.trajectory import Trajectory, write_trajectory
 from dvo.yamlfile import read_mapping
 
 CHUNK = 100  # frames read at a time
@@ -197,41 +189,3 @@ def write_prediction(out: Path, name: str, prediction: Prediction, fmt: str) -> 
     if prediction.attention is not None:
         prediction.attention.record.save(out / f"{name}_attention.npz")
     return path
-
-
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="dvo predict-seq", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--ckpt", type=Path, required=True, help="checkpoint of `dvo fit` (last.ckpt, best.ckpt)")
-    parser.add_argument("--config", type=Path, help="run configuration (default: <run>/config.yaml)")
-    add_sequence_arguments(parser)
-    parser.add_argument("--out", type=Path, required=True, help="folder of the output files")
-    parser.add_argument("--size", type=parse_size, help="HxW to predict at (default: the run's training size)")
-    parser.add_argument("--seq-len", type=int, help="window length T (default: the module's eval_seq_len)")
-    parser.add_argument("--format", choices=FORMATS, default="auto", help="file format (auto: the dataset's)")
-    parser.add_argument("--chunk", type=int, default=CHUNK, help="frames read at a time")
-    parser.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
-    parser.add_argument("--save-attention", action="store_true", help="write <seq>_attention.npz")
-    return parser
-
-
-def main(argv: list[str]) -> int:
-    args = _parser().parse_args(argv)
-    if args.chunk < 1:
-        raise ConfigError(f"--chunk must be positive, got {args.chunk}")
-    if args.seq_len is not None and args.seq_len < 2:
-        raise ConfigError(f"--seq-len must be at least 2 (a window of one pair), got {args.seq_len}")
-    raw = run_config(args.ckpt, args.config)
-    module = load_module(args.ckpt, args.config, args.device)
-    size = args.size or trained_size(raw)
-    with progress_bar() as progress:
-        for name in args.sequences:
-            reader = SequenceReader(read(args.dataset, args.root, name, args.camera), size)
-            prediction = predict_reader(module, reader, args.seq_len, args.chunk, args.save_attention, progress)
-            path = write_prediction(args.out, name, prediction, file_format(args.format, args.dataset))
-            progress.console.print(f"{name}: {len(reader)} poses -> {path} "
-                                   f"({len(reader) / prediction.seconds:.1f} frames/s)")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,61 @@
+"""Argument types and option groups shared by the `dvo` subcommands (light: `dvo evaluate` imports no torch)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from dvo.datasets import PROFILES
+
+DATASETS = tuple(PROFILES)  # `--dataset`: the registry's names
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """`"HxW"` -> `(H, W)`; raises ValueError on anything else (argparse turns it into a usage error)."""
+    parts = text.lower().split("x")
+    if len(parts) != 2 or not all(p.isdigit() and int(p) > 0 for p in parts):
+        raise ValueError(f"size must be HxW with positive integers, got {text!r}")
+    return int(parts[0]), int(parts[1])
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A number > 0."""
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
+def non_negative_float(text: str) -> float:
+    """A number >= 0."""
+    value = float(text)
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return value
+
+
+def fraction(text: str) -> float:
+    """A number in [0, 1]."""
+    value = float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must lie in [0, 1], got {text}")
+    return value
+
+
+def add_sequence_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options naming the sequences a command reads (`dvo.data.select.read` reads them)."""
+    from dvo.data.kitti import CAMERAS  # torch: only for the commands that read frames
+
+    parser.add_argument("--dataset", choices=DATASETS, required=True)
+    parser.add_argument("--root", type=Path, required=True,
+                        help="KITTI odometry root (sequences/, poses/) or folder of TUM rgbd_dataset_* folders")
+    parser.add_argument("--sequences", nargs="+", required=True, help="KITTI ids (06) or TUM folder names")
+    parser.add_argument("--camera", default="image_2", choices=CAMERAS, help="KITTI camera folder")
