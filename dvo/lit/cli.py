@@ -42,7 +42,7 @@ class RunConfigCallback(SaveConfigCallback):
         if trainer.is_global_zero:
             path = Path(trainer.default_root_dir) / self.config_filename
             path.parent.mkdir(parents=True, exist_ok=True)
-            self.parser.save(self.config, path, skip_none=False, overwrite=True, multifile=False)
+            self.parser.save(self.config, path, skip_unset=False, overwrite=True, multifile=False)
 
     def on_save_checkpoint(self, trainer: Trainer, pl_module: Any, checkpoint: dict[str, Any]) -> None:
         checkpoint[DATA_CONFIG_KEY] = plain(self.config.as_dict().get("data"))
@@ -156,20 +156,21 @@ TERMINATED_STATUS = 128 + 15
 
 def lightning_main(argv: list[str]) -> int:
     """Entry point of the Lightning subcommands; `argv` starts with the subcommand."""
-    warnings.filterwarnings("ignore", message="LightningCLI's args parameter is intended")
-    warnings.filterwarnings("ignore", message="You have overridden `on_after_batch_transfer`")
-    warnings.filterwarnings("ignore", message=r"`isinstance\(treespec, LeafSpec\)` is deprecated")
     try:
-        DvoCLI(
-            model_class=None,
-            datamodule_class=None,
-            subclass_mode_model=True,
-            subclass_mode_data=True,
-            save_config_callback=RunConfigCallback,
-            save_config_kwargs={"overwrite": True},
-            auto_configure_optimizers=False,
-            args=argv,
-        )
+        with warnings.catch_warnings():  # Lightning's notes on choices dvo makes on purpose, for this call only
+            warnings.filterwarnings("ignore", message="LightningCLI's args parameter is intended")
+            warnings.filterwarnings("ignore", message="You have overridden `on_after_batch_transfer`")
+            warnings.filterwarnings("ignore", message=r"`isinstance\(treespec, LeafSpec\)` is deprecated")
+            DvoCLI(
+                model_class=None,
+                datamodule_class=None,
+                subclass_mode_model=True,
+                subclass_mode_data=True,
+                save_config_callback=RunConfigCallback,
+                save_config_kwargs={"overwrite": True},
+                auto_configure_optimizers=False,
+                args=argv,
+            )
     except SIGTERMException:
         print("dvo: stopped by SIGTERM; the same command resumes from the run's last.ckpt", file=sys.stderr)
         return TERMINATED_STATUS
