@@ -13,8 +13,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DVO=${DVO:-.venv/bin/dvo}
-KITTI=(--config conf/demo.yaml --config conf/overlays/evidence.yaml)
-TUM=("${KITTI[@]}" --config conf/overlays/evidence_tum.yaml)
+KITTI=(--config conf/demo.yaml --config conf/experiments/evidence.yaml)
+TUM=("${KITTI[@]}" --config conf/experiments/evidence_tum.yaml)
 
 # Stage 0 (FlowNetS on rendered flow): one run shared by both layouts.
 stage0() { $DVO sweep conf/sweeps/evidence_flow.yaml --runs-dir runs; }

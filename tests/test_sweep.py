@@ -28,7 +28,8 @@ def launched(monkeypatch: pytest.MonkeyPatch) -> list[tuple[str, str | None]]:
     """Cells 'run' by recording their name and the OMP_NUM_THREADS they would inherit."""
     seen = []
     monkeypatch.setattr(sweep_command, "is_finished", lambda spec: False)
-    monkeypatch.setattr(sweep_command, "execute", lambda spec: seen.append((spec.name, os.environ.get("OMP_NUM_THREADS"))))
+    monkeypatch.setattr(sweep_command, "execute",
+                        lambda spec: seen.append((spec.name, os.environ.get("OMP_NUM_THREADS"))))
     monkeypatch.setattr(os, "cpu_count", lambda: 4)  # dvo.runner.shared_cores divides them
     monkeypatch.setenv("OMP_NUM_THREADS", "restored after the test")
     return seen

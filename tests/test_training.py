@@ -144,43 +144,6 @@ def test_test_subcommand_writes_test_metrics(tiny_fit_args):
     assert any(k.startswith("test/t_rel/") for k in results["test"])
 
 
-CONF = Path(__file__).parents[1] / "conf"
-PRESETS = sorted(str(p) for pattern in ("*.yaml", "stages/*.yaml") for p in CONF.glob(pattern))
-
-
-@pytest.mark.parametrize("preset", PRESETS, ids=[Path(p).name for p in PRESETS])
-def test_every_preset_parses(preset, capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        main(["fit", "--config", preset, "--print_config"])
-    assert exit_info.value.code == 0
-    assert "class_path" in capsys.readouterr().out
-
-
-OVERLAYS = sorted(str(p) for p in CONF.glob("overlays/*.yaml"))
-BASE_OF = {"evidence_tum.yaml": ["conf/demo.yaml", "conf/overlays/evidence.yaml"]}  # overlays of overlays
-
-
-@pytest.mark.parametrize("overlay", OVERLAYS, ids=[Path(p).name for p in OVERLAYS])
-def test_every_overlay_parses_after_the_demo_preset(overlay, capsys, monkeypatch):
-    monkeypatch.chdir(CONF.parent)
-    base = BASE_OF.get(Path(overlay).name, ["conf/demo.yaml"])
-    configs = [arg for config in [*base, overlay] for arg in ("--config", config)]
-    with pytest.raises(SystemExit) as exit_info:
-        main(["fit", *configs, "--print_config"])
-    assert exit_info.value.code == 0, capsys.readouterr().err
-
-
-SWEEPS = sorted(str(p) for p in CONF.glob("sweeps/*.yaml"))
-
-
-@pytest.mark.parametrize("sweep_file", SWEEPS, ids=[Path(p).name for p in SWEEPS])
-def test_every_committed_sweep_parses_in_every_cell(sweep_file, monkeypatch, tmp_path, capsys):
-    """`dvo sweep --dry-run` parses each cell's `dvo fit` options as the cell would: the committed sweeps do
-    not carry a stale option."""
-    monkeypatch.chdir(CONF.parent)
-    assert main(["sweep", sweep_file, "--dry-run", "--runs-dir", str(tmp_path)]) == 0, capsys.readouterr().err
-
-
 @pytest.mark.parametrize(("key", "value"), [("batch_size", "0"), ("batch_size", "-1"), ("num_workers", "-1")])
 def test_loader_options_out_of_range_fail_before_anything_is_written(tiny_fit_args, key, value, capsys):
     with pytest.raises(SystemExit) as exit_info:

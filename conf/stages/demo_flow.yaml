@@ -4,6 +4,8 @@
 # Stage 1 (`conf/stages/demo_pairs.yaml`) loads its encoder (`encoder_weights`); measured, it then reads
 # motion within 100-300 steps instead of 300-500 (docs/results.md).
 seed_everything: 0
+# The trainer is conf/trainer/cpu_demo.yaml's with 1,500 steps and validation every 750 (a log line every 50),
+# written out: a preset cannot name a part and change a key of it.
 trainer:
   accelerator: cpu
   devices: 1
@@ -13,26 +15,7 @@ trainer:
   log_every_n_steps: 50
   num_sanity_val_steps: 0
   deterministic: true
-model:
-  class_path: dvo.lit.flow_module.FlowModule
-  init_args:
-    network:
-      class_path: dvo.model.flownet.FlowNetS
-      init_args: {width: 0.125, batch_norm: true}
-    lr: 1.0e-3
-    betas: [0.9, 0.999]
-    weight_decay: 4.0e-4
-    decay_every: 100000
-    decay: 0.5
-data:
-  class_path: dvo.data.datamodules.SyntheticFlowDataModule
-  init_args:
-    root: data/synthetic
-    pairs: 2000
-    image_size: [64, 192]
-    seed: 100
-    motion: car
-    batch_size: 16
-    num_workers: 0
+model: ../model/demo_flow.yaml
+data: ../data/synthetic_flow.yaml
 monitor: val/epe
 save_every_n_steps: 500

@@ -6,6 +6,9 @@
 # cosine decay.
 # Stage 2 (`conf/demo.yaml`) starts the full network from this run's weights (`init_from`).
 seed_everything: 0
+# The trainer is conf/trainer/cpu_demo.yaml's with 1,500 steps, validation every 500, a log line every 20, and
+# the data conf/data/synthetic_kitti.yaml's with windows of 2 frames at stride 1, 32 a batch: written out,
+# since a preset cannot name a part and change a key of it.
 trainer:
   accelerator: cpu
   devices: 1
@@ -15,29 +18,7 @@ trainer:
   log_every_n_steps: 20
   num_sanity_val_steps: 0
   deterministic: true
-model:
-  class_path: dvo.lit.vo_module.VOModule
-  init_args:
-    network:
-      class_path: dvo.model.network.AdaptiveMemoryVO
-      init_args:
-        mode: tracking
-        width: 0.125
-        batch_norm: true
-        head_norm: batch
-    loss: standardized  # generalised better to unseen seeds than the paper's (docs/model.md, "Losses")
-    loss_weights: {local: 1.0, global: 0.0, implied: 0.0}
-    optimizer: adamw
-    lr: 1.0e-3
-    weight_decay: 1.0e-4
-    schedule: cosine
-    warmup_steps: 100
-    min_lr_ratio: 0.05
-    augmentation:
-      class_path: dvo.data.augment.Augmentation
-      init_args:
-        flip_p: 0.5
-        jitter: true
+model: ../model/demo_pairs.yaml
 data:
   class_path: dvo.data.datamodules.SyntheticDataModule
   init_args:

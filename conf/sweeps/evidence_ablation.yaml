@@ -2,7 +2,7 @@
 # steps (stage 2 of the demo recipe) from the same stage-1 Tracking weights, 3 seeds each (initialisation of
 # what stage 1 lacks, window order, augmentation), tested on the separate 6 x 500-frame set.
 name: evidence_ablation
-configs: [conf/demo.yaml, conf/overlays/evidence.yaml]
+configs: [conf/demo.yaml, conf/experiments/evidence.yaml]
 args: [--model.init_args.init_from, runs/evidence_pairs-seed0]
 grid:
   model.init_args.network.init_args.mode: [tracking, no_temporal, no_spatial, full]

@@ -3,7 +3,7 @@
 # and the translational RPE of the stage-2 cells is 0.81 of the untrained network's. One change at a time
 # against that run: twice the steps at 10 Hz, and the same at 5 Hz (`frame_step: 6`: twice the image motion).
 name: evidence_tum_probe
-configs: [conf/stages/demo_pairs.yaml, conf/overlays/evidence_tum.yaml]
+configs: [conf/stages/demo_pairs.yaml, conf/experiments/evidence_tum.yaml]
 args: [--model.init_args.network.init_args.encoder_weights, runs/evidence_flow-seed0/checkpoints/last.ckpt]
 grid:
   data.init_args.frame_step: [3, 6]

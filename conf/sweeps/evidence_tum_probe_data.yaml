@@ -3,7 +3,7 @@
 # turns but not the speed. One change against evidence_tum_pairs: four times the training sequences (160, other
 # rooms and paths from the same seed), the same 1,500 steps. Tested on the 6 unseen sequences of the ablation.
 name: evidence_tum_probe_data
-configs: [conf/stages/demo_pairs.yaml, conf/overlays/evidence_tum.yaml]
+configs: [conf/stages/demo_pairs.yaml, conf/experiments/evidence_tum.yaml]
 args: [--model.init_args.network.init_args.encoder_weights, runs/evidence_flow-seed0/checkpoints/last.ckpt]
 grid:
   data.init_args.sequences: [164]

@@ -3,7 +3,7 @@
 # across, and up-down translation is hard to tell from pitch. One change against evidence_tum_pairs: frames
 # of 128x192 (1.5:1, 42 deg vertically; conv6 2x3), the same 1,500 steps at 10 Hz.
 name: evidence_tum_probe_size
-configs: [conf/stages/demo_pairs.yaml, conf/overlays/evidence_tum.yaml]
+configs: [conf/stages/demo_pairs.yaml, conf/experiments/evidence_tum.yaml]
 args: [--model.init_args.network.init_args.encoder_weights, runs/evidence_flow-seed0/checkpoints/last.ckpt]
 grid:
   data.init_args.image_size: [[128, 192]]

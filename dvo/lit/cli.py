@@ -34,6 +34,13 @@ from dvo.lit.resume import DATA_CONFIG_KEY, check_start, plain
 from dvo.lit.run import RunDir, run_name
 
 
+def values(cfg: Namespace) -> dict[str, Any]:
+    """The option values of a parsed configuration, without jsonargparse's records of the files they came from
+    (a preset's parts, `trainer: trainer/paper.yaml`, leave a `__path__` in each group): run names, the resume
+    check and the data options of checkpoints depend on the values only."""
+    return cfg.clone(with_meta=False).as_dict()
+
+
 class RunConfigCallback(SaveConfigCallback):
     """Writes the resolved configuration to `runs/<name>/config.yaml` (rank 0, before fit/test), and the data
     options into every checkpoint (`dvo.lit.resume.DATA_CONFIG_KEY`), so a resume can check them."""
@@ -45,7 +52,7 @@ class RunConfigCallback(SaveConfigCallback):
             self.parser.save(self.config, path, skip_unset=False, overwrite=True, multifile=False)
 
     def on_save_checkpoint(self, trainer: Trainer, pl_module: Any, checkpoint: dict[str, Any]) -> None:
-        checkpoint[DATA_CONFIG_KEY] = plain(self.config.as_dict().get("data"))
+        checkpoint[DATA_CONFIG_KEY] = plain(values(self.config).get("data"))
 
 
 class DvoCLI(LightningCLI):
@@ -66,7 +73,7 @@ class DvoCLI(LightningCLI):
         subcommand = self.config["subcommand"]
         cfg = self.config[subcommand]
         files = [str(p) for p in (cfg.get("config") or [])]
-        self.run = RunDir(Path(cfg.runs_dir) / (cfg.name or run_name(cfg.as_dict(), files)))
+        self.run = RunDir(Path(cfg.runs_dir) / (cfg.name or run_name(values(cfg), files)))
         if cfg.get("ckpt_path") == "last":
             if not self.run.last_checkpoint.is_file():
                 raise DataError(f"--ckpt_path last: {self.run.last_checkpoint} does not exist")
@@ -91,7 +98,7 @@ class DvoCLI(LightningCLI):
         subcommand = self.config["subcommand"]
         cfg = self.config[subcommand]
         fit = subcommand == "fit"
-        check_start(path, cfg.as_dict(), ("model", "data") if fit else ("model",),
+        check_start(path, values(cfg), ("model", "data") if fit else ("model",),
                     cfg.trainer.max_steps if fit and explicit else None)
 
     def _fallback(self, broken: Path) -> str:

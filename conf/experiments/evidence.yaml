@@ -1,3 +1,4 @@
+# After: conf/demo.yaml
 # The evidence benchmark (docs/results.md, scripts/bench_synthetic.sh), after `conf/demo.yaml`: the demo's
 # recipe and training data (40 training and 4 validation sequences of 200 frames, seed 0), tested on a separate
 # set of 6 sequences of 500 frames rendered from seed 1 (other streets, other motion, 3,000 test frames), so

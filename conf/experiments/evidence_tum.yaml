@@ -1,5 +1,6 @@
+# After: conf/stages/demo_pairs.yaml, or conf/demo.yaml then conf/experiments/evidence.yaml
 # The TUM-layout half of the evidence (docs/results.md), after a stage preset (and, for stage 2, after
-# conf/overlays/evidence.yaml): hand-held 6-DoF motion at 30 Hz in rooms, read at every 3rd frame
+# conf/experiments/evidence.yaml): hand-held 6-DoF motion at 30 Hz in rooms, read at every 3rd frame
 # (`frame_step: 3`, 10 Hz): at 30 Hz and 64x192 a frame pair often moves less than a pixel, at 10 Hz the
 # median step is 6 cm and 1.5 deg. 40 training and 4 validation sequences of 300 frames (100 at 10 Hz),
 # tested on 6 unseen sequences of 600 frames from another seed. Memory thresholds scaled to that motion
