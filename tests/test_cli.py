@@ -117,3 +117,11 @@ def test_fit_arguments_go_after_the_separator_only(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["evaluate", "--format", "kitti", "--", "--gt", "x"])
     assert exit_.value.code == 2 and "unrecognized arguments" in capsys.readouterr().err
+
+
+def test_data_prepare_does_not_import_lightning():
+    """`dvo data prepare` (a frame cache) and its options need neither Lightning nor the DataModules."""
+    code = ("import sys; from dvo.cli import command_module, parser_of; parser_of('data', command_module('data')); "
+            "print('lightning' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "False"

@@ -15,8 +15,7 @@ from pathlib import Path
 
 from dvo.cli.arguments import parse_size
 from dvo.data import tum
-from dvo.data.cache import FrameCache
-from dvo.data.datamodules import DEFAULT_CACHE_DIR
+from dvo.data.cache import DEFAULT_CACHE_DIR, FrameCache
 from dvo.data.sequence import Sequence
 from dvo.datasets import PROFILES, profile
 

@@ -24,6 +24,7 @@ import numpy as np
 
 from dvo.data.sequence import Sequence, SequenceReader, decode_frame
 
+DEFAULT_CACHE_DIR = "data/cache"  # the frame cache of the DataModules and `dvo data prepare`
 MANIFEST_VERSION = 2
 _HASH_CHARS = 16
 _CHUNK = 1 << 20

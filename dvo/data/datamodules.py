@@ -35,7 +35,7 @@ from jsonargparse.typing import NonNegativeInt, PositiveInt
 from torch.utils.data import ConcatDataset, DataLoader, Dataset
 
 from dvo.data import kitti, tum
-from dvo.data.cache import FrameCache
+from dvo.data.cache import DEFAULT_CACHE_DIR, FrameCache
 from dvo.data.chairs import ChairsDataset
 from dvo.data.kitti import KITTI_TEST, KITTI_TRAIN
 from dvo.data.resumable import EpochSampler, ResumableDataLoader
@@ -48,7 +48,6 @@ from dvo.errors import ConfigError, DataError
 from dvo.geometry import inverse, relative_poses
 
 SPLITS = ("train", "val", "test")
-DEFAULT_CACHE_DIR = "data/cache"
 TUM_IMAGE_SIZE = [384, 512]  # H, W: 640x480 frames scaled to multiples of 64 for FlowNetS
 KITTI_IMAGE_SIZE = [384, 1280]  # the paper's
 SYNTH_IMAGE_SIZE = [64, 192]
