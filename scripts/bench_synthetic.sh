@@ -9,7 +9,8 @@
 #   scripts/bench_synthetic.sh tum report-tum  # only the named parts
 #
 # Parts: kitti (stages 0-1, the three stage-2 sweeps, the untrained network), baseline, textureless, tum
-# (stage 0, the TUM-layout stage 1, its untrained network and ablation), report, report-tum.
+# (stage 0, the TUM-layout stage 1, its untrained network and ablation), tum-probes (the controlled probes of
+# the TUM stage 1 in docs/results.md; not in the default list), report, report-tum.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DVO=${DVO:-.venv/bin/dvo}
@@ -38,6 +39,17 @@ tum() {
   [ -f runs/evidence_tum_untrained/results.json ] || $DVO test "${TUM[@]}" --name evidence_tum_untrained \
     --runs_dir runs --wandb false
   $DVO sweep conf/sweeps/evidence_tum_ablation.yaml --runs-dir runs --jobs 2
+}
+
+# The probes of why the TUM-layout stage 1 does not read the translation (docs/results.md, "TUM layout"): one
+# change each against evidence_tum_pairs; the stage-1 checkpoint itself tested on the ablation's test set.
+tum-probes() {
+  tum_stage1=(--config conf/stages/demo_pairs.yaml --config conf/experiments/evidence_tum.yaml)
+  for sweep in evidence_tum_probe evidence_tum_probe_size evidence_tum_probe_data; do
+    $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs
+  done
+  [ -f runs/evidence_tum_pairs_test/results.json ] || $DVO test "${tum_stage1[@]}" --name evidence_tum_pairs_test \
+    --runs_dir runs --wandb false --ckpt_path runs/evidence_tum_pairs-seed0/checkpoints/last.ckpt
 }
 
 # A view of a rendered test set under the names the cells give its sequences (test-NN).
@@ -91,8 +103,9 @@ parts=("$@")
 [ ${#parts[@]} -gt 0 ] || parts=(kitti baseline textureless tum report report-tum)
 for part in "${parts[@]}"; do
   case $part in
-    kitti | tum | baseline | textureless | report | report-tum) "$part" ;;
-    *) echo "bench_synthetic.sh: unknown part '$part' (kitti, tum, baseline, textureless, report, report-tum)" >&2
+    kitti | tum | tum-probes | baseline | textureless | report | report-tum) "$part" ;;
+    *) echo "bench_synthetic.sh: unknown part '$part' (kitti, tum, tum-probes, baseline, textureless, report," \
+         "report-tum)" >&2
        exit 2 ;;
   esac
 done

@@ -66,7 +66,7 @@ def test_interrupted_build_leaves_no_valid_cache(tmp_path):
     assert sorted(p.suffix for p in (tmp_path / "cache").iterdir()) == [".npy"]  # no temp file, no manifest
 
 
-def test_prepare_cli(tmp_path, capsys):
+def test_data_prepare_builds_then_verifies_the_cache(tmp_path, capsys):
     write_kitti(tmp_path / "kitti")
     argv = ["prepare", "--dataset", "kitti", "--root", str(tmp_path / "kitti"), "--size", "8x12",
             "--cache-dir", str(tmp_path / "cache")]
