@@ -264,7 +264,8 @@ class SyntheticDataModule(VODataModule):
     """The embedded default: synthetic sequences rendered on first use (no download), read with the
     KITTI or TUM reader of their layout.
 
-    The data lives in `root/<layout>-<motion>-<sequences>x<frames>-<H>x<W>-seed<seed>-tl<fraction>`, so
+    The data lives in `root/<layout>-<motion>-<sequences>x<frames>-<H>x<W>-seed<seed>-tl<fraction>` (and
+    `-obj<room_objects>` when given), so
     other generation settings never reuse stale frames; it is generated into a temporary folder renamed
     when complete. The last `val_count` sequences form the val split, the others train; the test split is the
     val split, or, with `test_count` > 0, a separate dataset of `test_count` sequences of `test_frames` frames
@@ -284,6 +285,8 @@ class SyntheticDataModule(VODataModule):
         test_frames: frames per test sequence (default `frames`).
         test_seed: generation seed of the test set (default `seed + 1`; must differ from `seed`).
         test_textureless_fraction: that of the test set (default `textureless_fraction`).
+        room_objects: furniture boxes of each hand-held room, training and test sets (default 14,
+            `dvo.data.synthetic.ROOM_OBJECTS`); hand-held motion only.
         (the rest: see `VODataModule`)
     """
 
@@ -293,7 +296,8 @@ class SyntheticDataModule(VODataModule):
                  test_frames: int | None = None, test_seed: int | None = None,
                  test_textureless_fraction: float | None = None, seq_len: int = 11, stride: int = 1,
                  skips: list[int] | None = None, batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
-                 cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1) -> None:
+                 cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1,
+                 room_objects: int | None = None) -> None:
         size = list(SYNTH_IMAGE_SIZE if image_size is None else image_size)
         test_seed = seed + 1 if test_seed is None else test_seed
         if test_count and test_seed == seed:
@@ -304,14 +308,15 @@ class SyntheticDataModule(VODataModule):
         test = [f"{TEST_PREFIX}{name}" for name in synthetic_names(layout, test_count)] if test_count else held
         super().__init__(names[: len(names) - val_count], held, test, size, seq_len, stride, skips, batch_size,
                          num_workers, cache_dir, frame_step)
-        self.layout, self.motion = layout, motion
+        self.layout, self.motion, self.room_objects = layout, motion, room_objects
         # name prefix -> (sequences, frames, seed, textureless fraction)
         self.datasets = {"": (sequences, frames, seed, textureless_fraction)}
         if test_count:
             test_tl = textureless_fraction if test_textureless_fraction is None else test_textureless_fraction
             self.datasets[TEST_PREFIX] = (test_count, test_frames or frames, test_seed, test_tl)
-        self.folders = {prefix: Path(root) / (f"{layout}-{motion}-{count}x{n}-{size[0]}x{size[1]}-seed{s}-tl{tl:g}")
-                        for prefix, (count, n, s, tl) in self.datasets.items()}
+        objects = "" if room_objects is None else f"-obj{room_objects}"
+        self.folders = {prefix: Path(root) / (f"{layout}-{motion}-{count}x{n}-{size[0]}x{size[1]}-seed{s}-tl{tl:g}"
+                                              f"{objects}") for prefix, (count, n, s, tl) in self.datasets.items()}
         self.folder = self.folders[""]
 
     def generate(self) -> Path:
@@ -325,7 +330,7 @@ class SyntheticDataModule(VODataModule):
         size = self.image_size
         assert size is not None  # a synthetic dataset always has a size (its folder names it)
         return render_once(self.folders[prefix], lambda out: generate(
-            out, self.layout, count, frames, size, seed, self.motion, textureless))
+            out, self.layout, count, frames, size, seed, self.motion, textureless, room_objects=self.room_objects))
 
     def read_sequence(self, name: str) -> Sequence:
         prefix = TEST_PREFIX if name.startswith(TEST_PREFIX) else ""

@@ -351,8 +351,11 @@ def street_scene(poses: np.ndarray, rng: np.random.Generator, seed: int) -> Scen
     return _scene(boxes, 1.0, seed)
 
 
-def room_scene(poses: np.ndarray, rng: np.random.Generator, seed: int, n_boxes: int = 14) -> Scene:
-    """A room around the path with furniture-like boxes kept clear of it."""
+ROOM_OBJECTS = 14  # furniture-like boxes of a hand-held room
+
+
+def room_scene(poses: np.ndarray, rng: np.random.Generator, seed: int, n_boxes: int = ROOM_OBJECTS) -> Scene:
+    """A room around the path with `n_boxes` furniture-like boxes kept clear of it (fewer where they do not fit)."""
     path = poses[:, :3, 3]
     lo, hi = path.min(0) - np.array([2.5, 1.2, 2.5]), path.max(0) + np.array([2.5, 1.2, 2.5])
     room = ((lo + hi) / 2, (hi - lo) / 2, 0.0, (0.8, 0.75, 0.65), True)
@@ -393,7 +396,7 @@ class SyntheticSequence:
 
 
 def make_sequence(frames: int, size: tuple[int, int], motion: str, seed: int,
-                  textureless_fraction: float = 0.0) -> SyntheticSequence:
+                  textureless_fraction: float = 0.0, room_objects: int | None = None) -> SyntheticSequence:
     """Generate one sequence (motion, scene, intrinsics, texture-less stretch) from `seed`.
 
     Args:
@@ -402,11 +405,21 @@ def make_sequence(frames: int, size: tuple[int, int], motion: str, seed: int,
         motion: "car" (street, 10 Hz) or "handheld" (room, about 30 Hz).
         seed: all randomness derives from it.
         textureless_fraction: share of the frames, one contiguous stretch, rendered in flat colours.
+        room_objects: furniture boxes of a hand-held room (default `ROOM_OBJECTS`); more boxes, more depth
+            edges in view (a room's walls alone are nearly planar: translation looks like rotation).
+
+    Raises:
+        ConfigError: `room_objects` for a motion whose scene is not a room, or below 0.
     """
     move, build, focal_ratio = MOTIONS[motion]
+    if room_objects is not None and build is not room_scene:
+        raise ConfigError(f"room_objects counts the furniture of the hand-held rooms; the {motion} motion's scene "
+                          "is not a room")
+    if room_objects is not None and room_objects < 0:
+        raise ConfigError(f"room_objects must be >= 0, got {room_objects}")
     rng = np.random.default_rng(seed)
     poses, timestamps = move(frames, rng)
-    scene = build(poses, rng, seed)
+    scene = build(poses, rng, seed) if room_objects is None else room_scene(poses, rng, seed, room_objects)
     textured = np.ones(frames, dtype=bool)
     stretch = round(textureless_fraction * frames)
     if stretch:
@@ -464,10 +477,11 @@ def write_tum_sequence(root: Path, name: str, sequence: SyntheticSequence, epoch
 
 def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tuple[int, int], seed: int,
              motion: str, textureless_fraction: float = 0.0, workers: int | None = None,
-             force: bool = False) -> list[Path]:
+             force: bool = False, room_objects: int | None = None) -> list[Path]:
     """Render `sequences` sequences of `frames` frames into `out` in the KITTI or TUM layout.
 
-    Sequence i is named `NN` = `i:02d` and uses seed `seed * SEED_STRIDE + i`. Returns the folders written.
+    Sequence i is named `NN` = `i:02d` and uses seed `seed * SEED_STRIDE + i`; `room_objects`: see
+    `make_sequence`. Returns the folders written.
     Each sequence renders on one torch thread: the per-frame tensors are small, and on a loaded machine
     several threads spend far more time synchronising than computing (measured 20x slower on 2 busy
     cores). Sequences render in parallel in `workers` processes (default: one per core, at most one per
@@ -478,7 +492,7 @@ def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tu
     """
     out = Path(out)
     check_out(out, force)
-    jobs = [(out, layout, i, frames, tuple(size), motion, seed * SEED_STRIDE + i, textureless_fraction)
+    jobs = [(out, layout, i, frames, tuple(size), motion, seed * SEED_STRIDE + i, textureless_fraction, room_objects)
             for i in range(sequences)]
     workers = min(len(jobs), workers or os.cpu_count() or 1)
     if workers <= 1:
@@ -488,10 +502,11 @@ def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tu
 
 
 def _render_job(job: tuple) -> Path:
-    """Render and write one sequence of `generate`: (out, layout, i, frames, size, motion, seed, fraction)."""
-    out, layout, i, frames, size, motion, seed, fraction = job
+    """Render and write one sequence of `generate`: (out, layout, i, frames, size, motion, seed, fraction,
+    room_objects)."""
+    out, layout, i, frames, size, motion, seed, fraction, room_objects = job
     with _one_thread():
-        return _write(out, layout, i, make_sequence(frames, size, motion, seed, fraction))
+        return _write(out, layout, i, make_sequence(frames, size, motion, seed, fraction, room_objects))
 
 
 @contextmanager
