@@ -137,3 +137,20 @@ def test_synth_refuses_a_dataset_root_that_holds_data(shared_data, tmp_path, cap
     assert main([*args[:2], str(tmp_path / "file"), *args[3:]]) == 2
     assert "is a file" in capsys.readouterr().err
     assert main([*args, "--force"]) == 0  # asked for: it writes its own files
+
+
+def test_rooms_take_more_furniture_on_the_same_camera_path(tmp_path) -> None:
+    """`room_objects` furnishes the hand-held rooms (the poses are drawn before the scene, so the path stays);
+    it is refused for the street scene and below 0, and names the rendered dataset's folder."""
+    from dvo.data.datamodules import SyntheticDataModule
+    from dvo.errors import ConfigError
+
+    plain, furnished = (make_sequence(4, (8, 16), "handheld", 7, room_objects=n) for n in (None, 40))
+    np.testing.assert_array_equal(plain.poses, furnished.poses)
+    assert len(furnished.scene.centers) > len(plain.scene.centers) == 15  # the room and its 14 boxes
+    with pytest.raises(ConfigError, match="scene is not a room"):
+        make_sequence(4, (8, 16), "car", 7, room_objects=20)
+    with pytest.raises(ConfigError, match=">= 0"):
+        make_sequence(4, (8, 16), "handheld", 7, room_objects=-1)
+    names = [SyntheticDataModule(str(tmp_path), "tum", "handheld", room_objects=n).folder.name for n in (None, 40)]
+    assert names == ["tum-handheld-4x300-64x192-seed0-tl0", "tum-handheld-4x300-64x192-seed0-tl0-obj40"]
