@@ -122,3 +122,22 @@ def test_a_checkpoint_whose_options_agree_trains_on(trained, tmp_path):
     assert main(argv) == 0
     results = json.loads((tmp_path / "more" / "results.json").read_text())["fit"]
     assert results["status"] == "finished" and results["global_step"] == 8
+
+
+def test_a_relaunch_resumes_from_last_ckpt_not_a_newer_mid_step_hpc_checkpoint(tmp_path) -> None:
+    """Lightning's hpc_ckpt_N.ckpt is written inside a signal handler, mid-step: last.ckpt (a step boundary)
+    wins even when older; without it the newest hpc checkpoint is the fallback."""
+    import os
+
+    from dvo.lit.run import RunDir
+
+    run = RunDir(tmp_path / "r")
+    assert run.resume_checkpoint() is None
+    run.checkpoints.mkdir(parents=True)
+    for i, name in enumerate(["hpc_ckpt_1.ckpt", "hpc_ckpt_2.ckpt"]):
+        (run.root / name).write_text("x")
+        os.utime(run.root / name, (1000 + i, 1000 + i))
+    assert run.resume_checkpoint() == run.root / "hpc_ckpt_2.ckpt"
+    run.last_checkpoint.write_text("x")
+    os.utime(run.last_checkpoint, (10, 10))  # older than both
+    assert run.resume_checkpoint() == run.last_checkpoint

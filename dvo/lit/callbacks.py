@@ -52,8 +52,9 @@ class LastCheckpoint(L.Callback):
     interrupt goes on as Lightning handles it (exit status 1, `results.json` records `stopped`). A second
     Ctrl+C aborts at once. SIGTERM (a scheduler's preemption or requeue, `kill`) is saved the same way:
     Lightning notes the signal and stops after the step (`SIGTERMException`, exit status 143 from `dvo`).
-    A SIGTERM that lands after this step's save point is not saved: the relaunch redoes the steps since
-    the last `every_n_steps` save. Under DDP the ranks agree on the step to stop at.
+    A SIGTERM that lands after this step's save point is saved when Lightning stops at the end of the step;
+    under DDP (where the ranks agree on the step to stop at in `on_train_batch_end`) such a late one is not,
+    and the relaunch redoes the steps since the last `every_n_steps` save.
     """
 
     def __init__(self, path: str | Path, every_n_steps: int) -> None:
@@ -105,6 +106,11 @@ class LastCheckpoint(L.Callback):
         self._stop_deferring()
 
     def on_exception(self, trainer: L.Trainer, pl_module: L.LightningModule, exception: BaseException) -> None:
+        # A SIGTERM that landed after this step's save point: Lightning raises at the end of the same step, a
+        # step boundary, so the save is exact. One process only: under DDP the ranks may see the signal at
+        # different steps, and a save (a collective) would wait for the others.
+        if isinstance(exception, SIGTERMException) and trainer.world_size == 1:
+            self._save(trainer)
         self._stop_deferring()
 
 

@@ -83,7 +83,7 @@ class DvoCLI(LightningCLI):
 
     def before_instantiate_classes(self) -> None:
         cfg = self.config[self.subcommand]
-        if self.subcommand == "fit" and cfg.get("ckpt_path") is None and (latest := self.run.latest_checkpoint()):
+        if self.subcommand == "fit" and cfg.get("ckpt_path") is None and (latest := self.run.resume_checkpoint()):
             try:
                 self._check_start(latest, explicit=False)
             except CheckpointError as err:

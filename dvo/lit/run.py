@@ -36,10 +36,17 @@ class RunDir:
     def last_checkpoint(self) -> Path:
         return self.checkpoints / "last.ckpt"
 
-    def latest_checkpoint(self) -> Path | None:
-        """The newer of `last.ckpt` and the `hpc_ckpt_N.ckpt` Lightning saves when SLURM preempts a job."""
-        candidates = [p for p in (self.last_checkpoint, *self.root.glob("hpc_ckpt_*.ckpt")) if p.is_file()]
-        return max(candidates, key=lambda p: p.stat().st_mtime, default=None)
+    def resume_checkpoint(self) -> Path | None:
+        """The checkpoint a relaunch resumes from: `last.ckpt`, else the newest `hpc_ckpt_N.ckpt`.
+
+        `last.ckpt` is written at a step boundary (every `save_every_n_steps`, at the end, on Ctrl+C and
+        SIGTERM), so the resumed run equals an uninterrupted one. Lightning writes `hpc_ckpt_N.ckpt` inside its
+        SIGUSR1 handler (SLURM's time-limit warning), wherever in a step the signal lands, so it may hold the
+        weights of one step with the counters of the one before: it is only the fallback of a run killed
+        before its first `last.ckpt`."""
+        if self.last_checkpoint.is_file():
+            return self.last_checkpoint
+        return max(self.root.glob("hpc_ckpt_*.ckpt"), key=lambda p: p.stat().st_mtime, default=None)
 
     def checkpoint_files(self) -> list[Path]:
         """Every checkpoint of the run: `checkpoints/*.ckpt` (`last`, `best`) and the `hpc_ckpt_N.ckpt` files."""

@@ -14,8 +14,8 @@
 # requeue sends SIGTERM to the tasks: `dvo fit` saves runs/<name>/checkpoints/last.ckpt at the end of the
 # running step and exits (status 143). The relaunched job runs this same command: the run name is fixed
 # (--name), so `dvo fit` finds last.ckpt and resumes from it (same step, same wandb run, exact mid-epoch
-# position; the final weights equal an uninterrupted run's, tests/test_cluster.py): the newer of last.ckpt
-# and Lightning's hpc checkpoint, which is last.ckpt whenever the SIGTERM's save ran.
+# position; the final weights equal an uninterrupted run's, tests/test_cluster.py). Lightning's hpc
+# checkpoint, written inside its signal handler mid-step, is only the fallback of a run without last.ckpt.
 #
 # Another preset or more options: CONFIG=conf/tum_paper.yaml sbatch scripts/slurm/train.sbatch --trainer.max_steps 1000
 # (the options after the script go to `dvo fit`; sbatch options before it replace the directives below).
