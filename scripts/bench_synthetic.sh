@@ -9,8 +9,9 @@
 #   scripts/bench_synthetic.sh tum report-tum  # only the named parts
 #
 # Parts: kitti (stages 0-1, the three stage-2 sweeps, the untrained network), baseline, textureless, tum
-# (stage 0, the TUM-layout stage 1, its untrained network and ablation), tum-probes (the controlled probes of
-# the TUM stage 1 in docs/results.md; not in the default list), report, report-tum.
+# (stage 0, the TUM-layout stage 1, its untrained network and ablation), tum-furnished (the same in rooms of
+# 48 furniture boxes), tum-probes (the controlled probes of the TUM stage 1 in docs/results.md; not in the
+# default list), report, report-tum, report-tum-furnished.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DVO=${DVO:-.venv/bin/dvo}
@@ -45,11 +46,22 @@ tum() {
 # change each against evidence_tum_pairs; the stage-1 checkpoint itself tested on the ablation's test set.
 tum-probes() {
   tum_stage1=(--config conf/stages/demo_pairs.yaml --config conf/experiments/evidence_tum.yaml)
-  for sweep in evidence_tum_probe evidence_tum_probe_size evidence_tum_probe_data; do
+  for sweep in evidence_tum_probe evidence_tum_probe_size evidence_tum_probe_data evidence_tum_probe_clutter; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs
   done
   [ -f runs/evidence_tum_pairs_test/results.json ] || $DVO test "${tum_stage1[@]}" --name evidence_tum_pairs_test \
     --runs_dir runs --wandb false --ckpt_path runs/evidence_tum_pairs-seed0/checkpoints/last.ckpt
+}
+
+# The TUM layout in furnished rooms (48 boxes a room, conf/experiments/evidence_tum_furnished.yaml): stage 1 is
+# the furniture probe's run, then the untrained network and the ablation on the furnished test set.
+tum-furnished() {
+  stage0
+  $DVO sweep conf/sweeps/evidence_tum_probe_clutter.yaml --runs-dir runs
+  [ -f runs/evidence_tum_furnished_untrained/results.json ] || $DVO test "${TUM[@]}" \
+    --config conf/experiments/evidence_tum_furnished.yaml --name evidence_tum_furnished_untrained --runs_dir runs \
+    --wandb false
+  $DVO sweep conf/sweeps/evidence_tum_furnished_ablation.yaml --runs-dir runs --jobs 2
 }
 
 # A view of a rendered test set under the names the cells give its sequences (test-NN).
@@ -98,14 +110,18 @@ report() {
   $DVO report runs/textureless-* --baseline runs/baseline/textureless --out docs/results/textureless
 }
 report-tum() { $DVO report runs/evidence_tum_ablation --plot-seed 0 --out docs/results/tum; }
+report-tum-furnished() {
+  $DVO report runs/evidence_tum_furnished_ablation --plot-seed 0 --out docs/results/tum_furnished
+}
 
 parts=("$@")
-[ ${#parts[@]} -gt 0 ] || parts=(kitti baseline textureless tum report report-tum)
+[ ${#parts[@]} -gt 0 ] || parts=(kitti baseline textureless tum tum-furnished report report-tum report-tum-furnished)
 for part in "${parts[@]}"; do
   case $part in
-    kitti | tum | tum-probes | baseline | textureless | report | report-tum) "$part" ;;
-    *) echo "bench_synthetic.sh: unknown part '$part' (kitti, tum, tum-probes, baseline, textureless, report," \
-         "report-tum)" >&2
+    kitti | tum | tum-furnished | tum-probes | baseline | textureless | report | report-tum | report-tum-furnished)
+      "$part" ;;
+    *) echo "bench_synthetic.sh: unknown part '$part' (kitti, tum, tum-furnished, tum-probes, baseline," \
+         "textureless, report, report-tum, report-tum-furnished)" >&2
        exit 2 ;;
   esac
 done
