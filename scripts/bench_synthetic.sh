@@ -46,7 +46,8 @@ tum() {
 # change each against evidence_tum_pairs; the stage-1 checkpoint itself tested on the ablation's test set.
 tum-probes() {
   tum_stage1=(--config conf/stages/demo_pairs.yaml --config conf/experiments/evidence_tum.yaml)
-  for sweep in evidence_tum_probe evidence_tum_probe_size evidence_tum_probe_data evidence_tum_probe_clutter; do
+  for sweep in evidence_tum_probe evidence_tum_probe_size evidence_tum_probe_data evidence_tum_probe_clutter \
+               evidence_tum_probe_furnished_size; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs
   done
   [ -f runs/evidence_tum_pairs_test/results.json ] || $DVO test "${tum_stage1[@]}" --name evidence_tum_pairs_test \
