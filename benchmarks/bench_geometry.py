@@ -1,7 +1,8 @@
 """SE(3) / SO(3) maps: `dvo.geometry` against kornia's Lie groups (`So3`, `Se3`), side by side.
 
-Speed: median over interleaved repeats of exp and log, at the network's batch (4 windows x 10 motions = 40)
-and at a whole-sequence batch (4,500 poses, KITTI 00), float32 on the CPU, one thread; ratio = kornia time / ours.
+Speed: median over interleaved repeats of exp, log, inverse and compose, at the network's batch (4 windows x 10
+motions = 40) and at a whole-sequence batch (4,500 poses, KITTI 00), float32 on the CPU, one thread; ratio = kornia
+time / ours.
 Precision: float32 results against a float64 evaluation, for random rotations up to pi, at 1e-7 rad, and
 log near pi (pi - 1e-4). Which one `dvo.geometry` uses follows from these figures (its module docstring).
 """
@@ -38,12 +39,16 @@ def _interleaved(fns: dict[str, Callable[[], object]]) -> dict[str, float]:
 
 
 def _maps() -> dict[str, tuple[Callable[[torch.Tensor], torch.Tensor], Callable[[torch.Tensor], torch.Tensor]]]:
-    """name -> (ours, kornia's), each on its input: so3_exp (B,3), se3_exp (B,6), so3_log (B,3,3), se3_log."""
+    """name -> (ours, kornia's), each on its input: so3_exp (B,3), se3_exp (B,6), so3_log (B,3,3), se3_log,
+    se3_inverse and se3_compose (B,4,4; a pose composed with itself): kornia's from and to matrices included, as
+    `dvo.geometry`'s callers hold matrices."""
     return {
         "so3_exp": (g.so3_exp, lambda w: So3.exp(w).matrix()),
         "se3_exp": (g.se3_exp, lambda xi: Se3.exp(xi).matrix()),
         "so3_log": (g.so3_log, lambda R: So3.from_matrix(R).log()),
         "se3_log": (g.se3_log, lambda T: Se3.from_matrix(T).log()),
+        "se3_inverse": (g.inverse, lambda T: Se3.from_matrix(T).inverse().matrix()),
+        "se3_compose": (lambda T: g.compose(T, T), lambda T: (Se3.from_matrix(T) * Se3.from_matrix(T)).matrix()),
     }
 
 
@@ -55,7 +60,9 @@ def _inputs(B: int, angle: float | None, dtype: torch.dtype) -> dict[str, torch.
         torch.full((B, 1), angle, dtype=torch.float64)
     omega, rho = axis * theta, torch.randn(B, 3, generator=generator, dtype=torch.float64)
     xi = torch.cat([rho, omega], -1)
-    inputs = {"so3_exp": omega, "se3_exp": xi, "so3_log": g.so3_exp(omega), "se3_log": g.se3_exp(xi)}
+    poses = g.se3_exp(xi)
+    inputs = {"so3_exp": omega, "se3_exp": xi, "so3_log": g.so3_exp(omega), "se3_log": poses, "se3_inverse": poses,
+              "se3_compose": poses}
     return {k: v.to(dtype) for k, v in inputs.items()}
 
 

@@ -17,9 +17,11 @@ Why not kornia's `So3` / `Se3` (0.9.2): they are as exact and take any leading s
 network's sizes. Measured side by side (`python -m benchmarks geometry`, float32, one CPU thread): kornia
 takes 2.2x (so3_exp), 2.1x (se3_exp), 1.9x (so3_log) and 1.8x (se3_log) our time on the 40 motions of a
 training batch, 1.6x / 1.6x / 1.0x / 1.2x on 4,500 poses; exp agrees to float32 rounding everywhere (random
-angles, 1e-7 rad, pi - 1e-4). kornia's log (through quaternions) is the more precise within about 0.1 rad of
-pi in float32: 3.9e-7 against our 1.9e-5 rad at pi - 3e-3, where arccos is ill-conditioned just outside our
-near-pi branch; relative motions between frames are far from pi. Every coefficient here switches to its
+angles, 1e-7 rad, pi - 1e-4). Inverse and composition of pose matrices through `Se3.from_matrix` (quaternions
+and back) take 17x / 60x our time at 40 poses, 9x / 20x at 4,500, for no gain in precision. kornia's log
+(through quaternions) is the more precise within about 0.1 rad of pi in float32: 3.9e-7 against our 1.9e-5 rad
+at pi - 3e-3, where arccos is ill-conditioned just outside our near-pi branch; relative motions between frames
+are far from pi. Every coefficient here switches to its
 Taylor series below `_SMALL_ANGLE`, so values and gradients stay finite at and near zero rotation (tests run
 `gradcheck` there). kornia is used for the quaternion conversions, where its implementation (Shepperd's
 method) is correct for every rotation.
