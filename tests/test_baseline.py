@@ -15,6 +15,7 @@ import pytest
 
 from dvo import baseline
 from dvo.baseline import BaselineConfig, Status, relative_errors, run_baseline
+from dvo.cli import main as dvo
 from dvo.data import kitti, tum
 from dvo.data.sequence import Sequence
 from dvo.errors import ConfigError, DataError
@@ -129,7 +130,7 @@ def test_cli_writes_trajectory_and_summary(kitti_short, tmp_path, capsys):
     out = tmp_path / "out"
     args = ["--dataset", "kitti", "--root", str(root), "--sequences", "06", "--out", str(out),
             "--camera", "image_0", "--size", "185x613", "--lost-fraction", "0.3"]
-    assert baseline.main(args) == 0
+    assert dvo(["baseline", *args]) == 0
     assert len(read_kitti(out / "06.txt")) == SHORT
     summary = json.loads((out / "06.json").read_text())
     assert summary["frames"] == SHORT and summary["n_lost"] == 0 and summary["lost_track"] is False
@@ -142,7 +143,7 @@ def test_cli_writes_trajectory_and_summary(kitti_short, tmp_path, capsys):
 def test_cli_tum_writes_stamped_trajectory(shared_data, tmp_path):
     out = tmp_path / "out"
     name = "rgbd_dataset_freiburg1_rpy"
-    assert baseline.main(["--dataset", "tum", "--root", str(shared_data / "tum"), "--sequences", name,
+    assert dvo(["baseline", "--dataset", "tum", "--root", str(shared_data / "tum"), "--sequences", name,
                           "--out", str(out), "--size", "240x320"]) == 0
     trajectory = read_tum(out / f"{name}.txt")
     assert len(trajectory) == 60 and float(trajectory.timestamps[0]) == pytest.approx(1305031229.528748)
@@ -208,17 +209,17 @@ def test_rotation_only_while_moving_keeps_the_last_direction_and_counts_as_lost(
     np.testing.assert_allclose(baseline.step_of(turn, None, "identity", 1.2)[:3, 3], 0.0)
 
 
-def test_out_never_overwrites_the_dataset_or_foreign_files(kitti_short, tmp_path):
+def test_out_never_overwrites_the_dataset_or_foreign_files(kitti_short, tmp_path, capsys):
     root, _ = kitti_short
     gt = root / "poses" / "06.txt"
     before = gt.read_bytes()
     args = ["--dataset", "kitti", "--root", str(root), "--sequences", "06", "--camera", "image_0"]
-    with pytest.raises(ConfigError, match=r"poses: --out lies inside the dataset --root"):
-        baseline.main([*args, "--out", str(root / "poses")])
+    assert dvo(["baseline", *args, "--out", str(root / "poses")]) == 2
+    assert "poses: --out lies inside the dataset --root" in capsys.readouterr().err
     assert gt.read_bytes() == before
     foreign = tmp_path / "mine"
     foreign.mkdir()
     (foreign / "06.txt").write_text("my notes\n")
-    with pytest.raises(ConfigError, match=r"mine/06.txt: exists and was not written by dvo baseline"):
-        baseline.main([*args, "--out", str(foreign)])
+    assert dvo(["baseline", *args, "--out", str(foreign)]) == 2
+    assert "mine/06.txt: exists and was not written by dvo baseline" in capsys.readouterr().err
     assert (foreign / "06.txt").read_text() == "my notes\n" and not (foreign / "06.json").exists()
