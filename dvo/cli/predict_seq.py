@@ -19,7 +19,7 @@ from pathlib import Path
 
 import torch
 
-from dvo.cli.arguments import add_sequence_arguments, parse_size
+from dvo.cli.arguments import add_sequence_arguments, parse_size, positive_int
 from dvo.data.select import read
 from dvo.data.sequence import SequenceReader
 from dvo.errors import ConfigError
@@ -35,14 +35,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=parse_size, help="HxW to predict at (default: the run's training size)")
     parser.add_argument("--seq-len", type=int, help="window length T (default: the module's eval_seq_len)")
     parser.add_argument("--format", choices=FORMATS, default="auto", help="file format (auto: the dataset's)")
-    parser.add_argument("--chunk", type=int, default=CHUNK, help="frames read at a time")
+    parser.add_argument("--chunk", type=positive_int, default=CHUNK, help="frames read at a time")
     parser.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     parser.add_argument("--save-attention", action="store_true", help="write <seq>_attention.npz")
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.chunk < 1:
-        raise ConfigError(f"--chunk must be positive, got {args.chunk}")
     if args.seq_len is not None and args.seq_len < 2:
         raise ConfigError(f"--seq-len must be at least 2 (a window of one pair), got {args.seq_len}")
     raw = run_config(args.ckpt, args.config)
