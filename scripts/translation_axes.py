@@ -17,16 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-from dvo.core.poses import rotation_angle
+from dvo.core.poses import relative_poses, rotation_angle
 from dvo.data.datamodules import every
 from dvo.data.select import read
 from dvo.data.sequence import SequenceReader
 from dvo.inference import load_module, predict_reader, run_config, trained_size
-
-
-def relative(poses: np.ndarray) -> np.ndarray:
-    """(N, 4, 4) world poses -> (N-1, 4, 4) frame-to-frame motions."""
-    return np.linalg.inv(poses[:-1]) @ poses[1:]
 
 
 def main() -> None:
@@ -44,8 +39,8 @@ def main() -> None:
     for name in args.sequences:
         sequence = every(read(args.dataset, args.root, name, "image_2"), args.frame_step)
         prediction = predict_reader(module, SequenceReader(sequence, size), seq_len=args.seq_len)
-        est.append(relative(prediction.trajectory.poses.numpy()))
-        gt.append(relative(sequence.poses))
+        est.append(relative_poses(prediction.trajectory.poses.numpy()))
+        gt.append(relative_poses(sequence.poses))
     e, g = np.concatenate(est), np.concatenate(gt)
     speed_e, speed_g = np.linalg.norm(e[:, :3, 3], axis=1), np.linalg.norm(g[:, :3, 3], axis=1)
     rotation = rotation_angle(g[:, :3, :3])
