@@ -18,6 +18,7 @@ from dvo.data.synthetic import (
     render,
     write_kitti_sequence,
 )
+from dvo.errors import ConfigError
 
 SIZE = (60, 96)
 RED = (1.0, 0.0, 0.0)
@@ -143,7 +144,6 @@ def test_rooms_take_more_furniture_on_the_same_camera_path(tmp_path) -> None:
     """`room_objects` furnishes the hand-held rooms (the poses are drawn before the scene, so the path stays);
     it is refused for the street scene and below 0, and names the rendered dataset's folder."""
     from dvo.data.datamodules import SyntheticDataModule
-    from dvo.errors import ConfigError
 
     plain, furnished = (make_sequence(4, (8, 16), "handheld", 7, room_objects=n) for n in (None, 40))
     np.testing.assert_array_equal(plain.poses, furnished.poses)
@@ -154,3 +154,34 @@ def test_rooms_take_more_furniture_on_the_same_camera_path(tmp_path) -> None:
         make_sequence(4, (8, 16), "handheld", 7, room_objects=-1)
     names = [SyntheticDataModule(str(tmp_path), "tum", "handheld", room_objects=n).folder.name for n in (None, 40)]
     assert names == ["tum-handheld-4x300-64x192-seed0-tl0", "tum-handheld-4x300-64x192-seed0-tl0-obj40"]
+
+
+def test_an_interrupted_generate_resumes_to_the_same_files(tmp_path, monkeypatch) -> None:
+    """Stopped in its third sequence, `generate(resume=True)` keeps the two finished ones and renders the rest:
+    the files equal an uninterrupted run's, and no marks are left."""
+    from dvo.data import synthetic
+
+    synthetic.generate(tmp_path / "whole", "tum", 4, 4, (16, 48), 3, "handheld", workers=1)
+    make, calls = synthetic.make_sequence, []
+
+    def stopped_in_the_third(*args, **kwargs):
+        calls.append(args[3])  # the seed
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return make(*args, **kwargs)
+
+    monkeypatch.setattr(synthetic, "make_sequence", stopped_in_the_third)
+    with pytest.raises(KeyboardInterrupt):
+        synthetic.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 3, "handheld", workers=1)
+    assert sorted(p.name for p in (tmp_path / "resumed" / synthetic.RENDERED_DIR).iterdir()) == ["0", "1"]
+    with pytest.raises(ConfigError, match="not empty"):  # without resume a non-empty folder is refused
+        synthetic.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 3, "handheld", workers=1)
+    calls.clear()
+    monkeypatch.setattr(synthetic, "make_sequence", lambda *a, **k: (calls.append(a[3]), make(*a, **k))[1])
+    written = synthetic.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 3, "handheld", workers=1, resume=True)
+    assert calls == [3002, 3003] and [p.name for p in written] == ["rgbd_dataset_synth_02", "rgbd_dataset_synth_03"]
+    files = sorted(p.relative_to(tmp_path / "whole") for p in (tmp_path / "whole").rglob("*"))
+    assert files == sorted(p.relative_to(tmp_path / "resumed") for p in (tmp_path / "resumed").rglob("*"))
+    for name in files:
+        if (tmp_path / "whole" / name).is_file():
+            assert (tmp_path / "whole" / name).read_bytes() == (tmp_path / "resumed" / name).read_bytes(), name

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from dvo.data import kitti
-from dvo.data.datamodules import KittiDataModule, MixedDataModule, SyntheticDataModule, TumDataModule
+from dvo.data.datamodules import KittiDataModule, MixedDataModule, SyntheticDataModule, TumDataModule, render_once
 from dvo.data.sequence import SequenceReader
 from dvo.data.windows import WindowDataset
 from dvo.errors import ConfigError, DataError
@@ -113,3 +113,65 @@ def test_synthetic_separate_test_set(tmp_path):
     (reader,) = other.sequences("test")
     assert len(reader) == 5 and reader.timestamps[1] == pytest.approx(2 * dm.sequences("test")[0].timestamps[1])
     assert other.folders["test-"].name.endswith("-tl0.5") and not other.folder.exists()
+
+
+def test_render_once_renders_once_while_others_wait(tmp_path):
+    """Two processes' worth of callers (threads, each its own lock handle) on one dataset: one renders, the
+    other waits for it and finds the dataset complete."""
+    import threading
+    import time
+
+    calls = []
+
+    def render(out):
+        calls.append(out.name)
+        time.sleep(0.3)
+        out.mkdir()
+        (out / "frame").write_text("x")
+
+    folder = tmp_path / "set"
+    threads = [threading.Thread(target=render_once, args=(folder, render)) for _ in range(2)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert calls == ["set.partial"] and (folder / ".complete").is_file() and (folder / "frame").read_text() == "x"
+    assert not (tmp_path / "set.partial").exists()
+
+
+@pytest.mark.parametrize("resume", [True, False])
+def test_render_once_resumes_an_interrupted_render_only_when_asked(tmp_path, resume):
+    folder, partial = tmp_path / "set", tmp_path / "set.partial"
+    partial.mkdir()
+    (partial / "finished").write_text("kept")  # what an interrupted render left
+    seen = []
+    render_once(folder, lambda out: seen.append(sorted(p.name for p in out.glob("*"))) or out.mkdir(exist_ok=True),
+                resume=resume)
+    assert seen == [["finished"] if resume else []]
+    assert (folder / "finished").exists() == resume and (folder / ".complete").is_file()
+
+
+def test_an_interrupted_synthetic_render_resumes(tmp_path, monkeypatch):
+    """The DataModule's render, stopped after its first sequence, renders only the others the next time."""
+    from dvo.data import synthetic
+
+    make, calls = synthetic.make_sequence, []
+
+    def counted(*args, **kwargs):
+        calls.append(args[3])
+        if len(calls) == 2 and interrupt:
+            raise KeyboardInterrupt
+        return make(*args, **kwargs)
+
+    monkeypatch.setattr(synthetic, "make_sequence", counted)
+    monkeypatch.setattr(synthetic.os, "cpu_count", lambda: 1)  # render in this process, where the patch is
+    options = {"root": str(tmp_path / "synth"), "sequences": 3, "frames": 4, "image_size": [16, 32], "seq_len": 3,
+               "cache_dir": None}
+    interrupt = True
+    with pytest.raises(KeyboardInterrupt):
+        SyntheticDataModule(**options).prepare_data()
+    calls.clear()
+    interrupt = False
+    dm = SyntheticDataModule(**options)
+    dm.prepare_data()
+    assert calls == [1, 2] and (dm.folder / ".complete").is_file() and len(dm.sequences("train")) == 2

@@ -50,7 +50,7 @@ def test_the_demo_stages_chain_flow_pretraining_pairs_and_the_full_network(tiny_
             "--data.init_args.root", str(tmp_path / "flowdata"), "--data.init_args.pairs", "6",
             "--data.init_args.image_size", "[64, 128]", "--data.init_args.batch_size", "2"]
     assert main(flow) == 0
-    (folder,) = (tmp_path / "flowdata").iterdir()
+    (folder,) = (p for p in (tmp_path / "flowdata").iterdir() if not p.name.startswith("."))  # not the lock file
     assert folder.name == "flow-car-6-64x128-seed100-gap1" and (folder / ".complete").is_file()
     flow_ckpt = tmp_path / "runs" / "flow" / "checkpoints" / "last.ckpt"
     data = [arg for key, value in tiny_synthetic.items() for arg in (f"--data.init_args.{key}", value)]

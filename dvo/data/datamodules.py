@@ -23,9 +23,11 @@ decodes the PNGs every time.
 from __future__ import annotations
 
 import dataclasses
+import fcntl
 import os
 import shutil
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, cast
 
@@ -247,17 +249,38 @@ class TumDataModule(VODataModule):
         return tum.read_sequence(Path(self.root) / name, self.missing_gt)
 
 
-def render_once(folder: Path, render: Callable[[Path], object]) -> Path:
-    """`render(partial)` into a temporary folder beside `folder`, renamed to `folder` when complete (marked by
-    a `.complete` file); nothing happens when `folder` is complete already. Returns `folder`."""
-    if not (folder / _COMPLETE).is_file():
-        partial = folder.with_name(f"{folder.name}.tmp-{os.getpid()}")
-        shutil.rmtree(partial, ignore_errors=True)
-        render(partial)
-        (partial / _COMPLETE).touch()
-        shutil.rmtree(folder, ignore_errors=True)
-        os.replace(partial, folder)
+def render_once(folder: Path, render: Callable[[Path], object], resume: bool = False) -> Path:
+    """`render(partial)` into `<folder>.partial` beside `folder`, renamed to `folder` when complete (marked by a
+    `.complete` file); nothing happens when `folder` is complete already. Returns `folder`.
+
+    One process renders at a time (the lock file `.<folder name>.lock` beside it): another one, a second sweep cell or a DDP
+    rank, waits and then finds the dataset complete. An interrupted render leaves `partial`; with `resume`
+    the next `render(partial)` continues it (the renderer keeps what is finished), without it starts over.
+    """
+    if (folder / _COMPLETE).is_file():
+        return folder
+    with exclusive(folder.with_name(f".{folder.name}.lock")):
+        if not (folder / _COMPLETE).is_file():
+            partial = folder.with_name(f"{folder.name}.partial")
+            if not resume:
+                shutil.rmtree(partial, ignore_errors=True)
+            render(partial)
+            (partial / _COMPLETE).touch()
+            shutil.rmtree(folder, ignore_errors=True)
+            os.replace(partial, folder)
     return folder
+
+
+@contextmanager
+def exclusive(lock: Path) -> Iterator[None]:
+    """Hold an exclusive lock on the file `lock` (created if missing) for the block; others wait for it."""
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    with open(lock, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 class SyntheticDataModule(VODataModule):
@@ -266,8 +289,8 @@ class SyntheticDataModule(VODataModule):
 
     The data lives in `root/<layout>-<motion>-<sequences>x<frames>-<H>x<W>-seed<seed>-tl<fraction>` (and
     `-obj<room_objects>` when given), so
-    other generation settings never reuse stale frames; it is generated into a temporary folder renamed
-    when complete. The last `val_count` sequences form the val split, the others train; the test split is the
+    other generation settings never reuse stale frames; it is generated into a partial folder renamed
+    when complete, and a render interrupted part way resumes from the sequences it finished (`render_once`). The last `val_count` sequences form the val split, the others train; the test split is the
     val split, or, with `test_count` > 0, a separate dataset of `test_count` sequences of `test_frames` frames
     rendered from `test_seed` (other streets, other motion, longer sequences), named `test-<name>`.
 
@@ -330,7 +353,8 @@ class SyntheticDataModule(VODataModule):
         size = self.image_size
         assert size is not None  # a synthetic dataset always has a size (its folder names it)
         return render_once(self.folders[prefix], lambda out: generate(
-            out, self.layout, count, frames, size, seed, self.motion, textureless, room_objects=self.room_objects))
+            out, self.layout, count, frames, size, seed, self.motion, textureless, room_objects=self.room_objects,
+            resume=True), resume=True)
 
     def read_sequence(self, name: str) -> Sequence:
         prefix = TEST_PREFIX if name.startswith(TEST_PREFIX) else ""

@@ -17,6 +17,7 @@ import itertools
 import math
 import multiprocessing
 import os
+import shutil
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
@@ -477,11 +478,14 @@ def write_tum_sequence(root: Path, name: str, sequence: SyntheticSequence, epoch
 
 def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tuple[int, int], seed: int,
              motion: str, textureless_fraction: float = 0.0, workers: int | None = None,
-             force: bool = False, room_objects: int | None = None) -> list[Path]:
+             force: bool = False, room_objects: int | None = None, resume: bool = False) -> list[Path]:
     """Render `sequences` sequences of `frames` frames into `out` in the KITTI or TUM layout.
 
     Sequence i is named `NN` = `i:02d` and uses seed `seed * SEED_STRIDE + i`; `room_objects`: see
-    `make_sequence`. Returns the folders written.
+    `make_sequence`. Returns the folders written by this call.
+    Each sequence written is marked in `out/.rendered/` until all are; with `resume`, `out` may hold what an
+    interrupted `generate` with the same arguments left there: the sequences it marked are kept, the others
+    rendered again (the caller vouches for the arguments: `SyntheticDataModule`'s folder names them all).
     Each sequence renders on one torch thread: the per-frame tensors are small, and on a loaded machine
     several threads spend far more time synchronising than computing (measured 20x slower on 2 busy
     cores). Sequences render in parallel in `workers` processes (default: one per core, at most one per
@@ -491,22 +495,38 @@ def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tu
         ConfigError: `out` is a file, or a non-empty folder and not `force` (`check_out`).
     """
     out = Path(out)
-    check_out(out, force)
+    if not resume:
+        check_out(out, force)
     jobs = [(out, layout, i, frames, tuple(size), motion, seed * SEED_STRIDE + i, textureless_fraction, room_objects)
-            for i in range(sequences)]
+            for i in range(sequences) if not _rendered(out, i).is_file()]
     workers = min(len(jobs), workers or os.cpu_count() or 1)
     if workers <= 1:
-        return [_render_job(job) for job in jobs]
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        return list(pool.map(_render_job, jobs))
+        folders = [_render_job(job) for job in jobs]
+    else:
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            folders = list(pool.map(_render_job, jobs))
+    shutil.rmtree(out / RENDERED_DIR, ignore_errors=True)
+    return folders
+
+
+RENDERED_DIR = ".rendered"  # `generate`'s marks of the sequences written, while it runs
+
+
+def _rendered(out: Path, i: int) -> Path:
+    """The mark of `generate`'s sequence i in `out`, written once the sequence is."""
+    return out / RENDERED_DIR / f"{i}"
 
 
 def _render_job(job: tuple) -> Path:
-    """Render and write one sequence of `generate`: (out, layout, i, frames, size, motion, seed, fraction,
+    """Render, write and mark one sequence of `generate`: (out, layout, i, frames, size, motion, seed, fraction,
     room_objects)."""
     out, layout, i, frames, size, motion, seed, fraction, room_objects = job
     with _one_thread():
-        return _write(out, layout, i, make_sequence(frames, size, motion, seed, fraction, room_objects))
+        folder = _write(out, layout, i, make_sequence(frames, size, motion, seed, fraction, room_objects))
+    mark = _rendered(out, i)
+    mark.parent.mkdir(exist_ok=True)
+    mark.touch()
+    return folder
 
 
 @contextmanager
