@@ -1,5 +1,6 @@
-"""Export benchmarks: frames/s of the window step (`dvo.export.program.WindowStep`) eager, torch.compile'd, as
-the exported `.pt2` program and in ONNX Runtime, side by side on the CPU.
+"""Export benchmarks: frames/s of the window step (`dvo.export.program.WindowStep`) eager (also with every
+tensor channels-last), torch.compile'd, as the exported `.pt2` program and in ONNX Runtime, side by side on the
+CPU, and the arithmetic each runs at (FLOPs of a window counted by torch, over its time).
 
 One call runs one window of T uint8 frames (batch 1, encoder included, no gradients); with `dvo predict-seq`'s
 stride T - 1 a window emits T - 1 new frames, so frames/s = (T - 1) / median window time. Repeats are
@@ -12,6 +13,7 @@ network at T = 11. `BENCH_EXPORT_PRESETS=small python -m benchmarks export` runs
 
 from __future__ import annotations
 
+import copy
 import os
 import statistics
 import tempfile
@@ -21,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from torch.utils.flop_counter import FlopCounterMode
 
 from benchmarks.common import Result
 from dvo.export.metadata import FORMAT_VERSION, ExportMetadata
@@ -49,7 +52,13 @@ def _backends(step: WindowStep, metadata: ExportMetadata, folder: Path,
     def eager(x: np.ndarray) -> np.ndarray:
         return step(torch.from_numpy(x)).numpy()
 
-    backends, setup, skipped = {"eager": eager}, {}, {}
+    channels_last = copy.deepcopy(step).to(memory_format=torch.channels_last)
+
+    @torch.no_grad()
+    def eager_channels_last(x: np.ndarray) -> np.ndarray:
+        return channels_last(torch.from_numpy(x)).numpy()
+
+    backends, setup, skipped = {"eager": eager, "eager channels-last": eager_channels_last}, {}, {}
     compiled = torch.compile(step)
 
     @torch.no_grad()
@@ -68,6 +77,14 @@ def _backends(step: WindowStep, metadata: ExportMetadata, folder: Path,
     return backends, setup, skipped
 
 
+def window_flops(step: WindowStep, frames: np.ndarray) -> int:
+    """Floating-point operations of one window (torch's FlopCounterMode: convolutions and matrix products,
+    a multiply-add counted as 2)."""
+    with torch.no_grad(), FlopCounterMode(display=False) as counter:
+        step(torch.from_numpy(frames))
+    return counter.get_total_flops()
+
+
 def _preset(preset: str) -> list[Result]:
     width, H, W, repeats = PRESETS[preset]
     torch.manual_seed(0)
@@ -84,8 +101,12 @@ def _preset(preset: str) -> list[Result]:
             for name, backend in backends.items():
                 times[name].append(_timed(lambda b=backend: b(frames)))
     fps = {name: (WINDOW - 1) / statistics.median(t) for name, t in times.items()}
+    gflop = window_flops(step, frames) / (WINDOW - 1) / 1e9
     results = [Result(SUITE, f"{preset} {name}", value, "frames/s", f"{note}, median of {repeats} windows")
                for name, value in fps.items()]
+    results.append(Result(SUITE, f"{preset} GFLOP per frame", gflop, "GFLOP", f"{note}, FlopCounterMode"))
+    results += [Result(SUITE, f"{preset} {name} arithmetic rate", value * gflop, "GFLOP/s", note)
+                for name, value in fps.items()]
     results += [Result(SUITE, f"{preset} {name}", float("nan"), "frames/s", f"skipped: {reason}")
                 for name, reason in skipped.items()]
     results += [Result(SUITE, f"{preset} {name} / eager", fps[name] / fps["eager"], "ratio", note)
