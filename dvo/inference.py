@@ -41,14 +41,28 @@ PIXEL_MAX = 255.0
 
 
 def run_config(ckpt: Path, config: Path | None = None) -> dict[str, Any]:
-    """The run configuration of a checkpoint: `config`, else `<run>/config.yaml` of `<run>/checkpoints/x.ckpt`."""
+    """The run configuration of a checkpoint: `config`, else `<run>/config.yaml` of `<run>/checkpoints/x.ckpt`.
+
+    A preset composed of parts (`model: model/demo.yaml`, as those in conf/) has its parts read in, each
+    relative to the preset, as `dvo fit --config` reads them.
+    """
     path = config or ckpt.parent.parent / CONFIG_NAME
     if not path.is_file():
         raise DataError(f"{path}: the run configuration of {ckpt} is missing (pass --config)")
-    raw = read_mapping(path)
+    raw = {key: _part(path, key, value) for key, value in read_mapping(path).items()}
     if "model" not in raw:
         raise DataError(f"{path}: no `model` section, not a `dvo fit` configuration")
     return raw
+
+
+def _part(preset: Path, key: str, value: Any) -> Any:
+    """The section `key: value` of `preset`, read from the file it names when `value` is a path to YAML."""
+    if not (isinstance(value, str) and value.endswith((".yaml", ".yml"))):
+        return value
+    part = preset.parent / value
+    if not part.is_file():
+        raise DataError(f"{preset}: its `{key}` part {value} is missing ({part})")
+    return read_mapping(part)
 
 
 def without_initial_weights(raw: dict[str, Any]) -> dict[str, Any]:

@@ -47,7 +47,7 @@ tum() {
 tum-probes() {
   tum_stage1=(--config conf/stages/demo_pairs.yaml --config conf/experiments/evidence_tum.yaml)
   for sweep in evidence_tum_probe evidence_tum_probe_size evidence_tum_probe_data evidence_tum_probe_clutter \
-               evidence_tum_probe_furnished_size evidence_tum_probe_furnished_steps; do
+               evidence_tum_probe_furnished_size evidence_tum_probe_furnished_steps evidence_tum_probe_furnished_data; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs
   done
   [ -f runs/evidence_tum_pairs_test/results.json ] || $DVO test "${tum_stage1[@]}" --name evidence_tum_pairs_test \

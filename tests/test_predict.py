@@ -13,7 +13,7 @@ from dvo.attention import AttentionRecord
 from dvo.cli import main as dvo
 from dvo.errors import DataError
 from dvo.evaluation import evaluate_kitti, evaluate_tum
-from dvo.inference import load_module
+from dvo.inference import load_module, run_config
 from dvo.lit.prediction import TrajectoryWriter
 from dvo.model import AdaptiveMemoryVO, StreamingVO
 from dvo.trajectory import Trajectory, file_format, read_kitti, read_tum
@@ -154,6 +154,23 @@ def test_a_run_rebuilds_after_the_weights_it_started_from_have_moved(run: Path, 
     module = load_module(run / "checkpoints" / "last.ckpt", tmp_path / "config.yaml")
     state = torch.load(run / "checkpoints" / "last.ckpt", weights_only=True)["state_dict"]
     torch.testing.assert_close(module.network.encoder.conv1[0].weight, state["network.encoder.conv1.0.weight"])
+
+
+def test_a_preset_composed_of_parts_rebuilds_the_run(run: Path, tmp_path: Path) -> None:
+    """`--config` may be a preset that names its sections' files (`model: parts/model.yaml`), as conf/ does."""
+    from dvo.errors import DataError
+
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "model.yaml").write_text(yaml.safe_dump(config["model"]))
+    (tmp_path / "preset.yaml").write_text(yaml.safe_dump({**config, "model": "parts/model.yaml"}))
+    ckpt = run / "checkpoints" / "last.ckpt"
+    module = load_module(ckpt, tmp_path / "preset.yaml")
+    assert module.network.encoder.conv1[0].weight.shape == load_module(ckpt).network.encoder.conv1[0].weight.shape
+    assert run_config(ckpt, tmp_path / "preset.yaml") == run_config(ckpt)
+    (tmp_path / "parts" / "model.yaml").unlink()
+    with pytest.raises(DataError, match=r"preset.yaml: its `model` part parts/model.yaml is missing"):
+        load_module(ckpt, tmp_path / "preset.yaml")
 
 
 def test_a_config_that_does_not_match_the_checkpoint_is_a_one_line_error(run: Path, tiny_synthetic: dict[str, str],
