@@ -173,9 +173,12 @@ def test_an_interrupted_generate_resumes_to_the_same_files(tmp_path, monkeypatch
     monkeypatch.setattr(synthetic, "make_sequence", stopped_in_the_third)
     with pytest.raises(KeyboardInterrupt):
         synthetic.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 3, "handheld", workers=1)
-    assert sorted(p.name for p in (tmp_path / "resumed" / synthetic.RENDERED_DIR).iterdir()) == ["0", "1"]
+    marks = sorted(p.name for p in (tmp_path / "resumed" / synthetic.RENDERED_DIR).iterdir())
+    assert marks == ["0", "1", synthetic.SETTINGS_FILE]
     with pytest.raises(ConfigError, match="not empty"):  # without resume a non-empty folder is refused
         synthetic.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 3, "handheld", workers=1)
+    with pytest.raises(ConfigError, match=r"other settings is there \(seed 3 -> 4\)"):
+        synthetic.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 4, "handheld", workers=1, resume=True)
     calls.clear()
     monkeypatch.setattr(synthetic, "make_sequence", lambda *a, **k: (calls.append(a[3]), make(*a, **k))[1])
     written = synthetic.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 3, "handheld", workers=1, resume=True)
@@ -185,3 +188,16 @@ def test_an_interrupted_generate_resumes_to_the_same_files(tmp_path, monkeypatch
     for name in files:
         if (tmp_path / "whole" / name).is_file():
             assert (tmp_path / "whole" / name).read_bytes() == (tmp_path / "resumed" / name).read_bytes(), name
+
+
+def test_synth_resume_continues_and_refuses_flow(tmp_path, capsys) -> None:
+    """`dvo synth --resume` on a finished render writes nothing new; with `--flow` it is a one-line error."""
+    args = ["synth", "--out", str(tmp_path / "set"), "--layout", "tum", "--motion", "handheld", "--sequences", "2",
+            "--frames", "4", "--size", "16x48"]
+    assert dvo(args) == 0
+    before = {p: p.read_bytes() for p in (tmp_path / "set").rglob("*") if p.is_file()}
+    assert dvo([*args, "--resume"]) == 2  # finished: its marks are gone
+    assert "no interrupted render to resume there" in capsys.readouterr().err
+    assert {p: p.read_bytes() for p in (tmp_path / "set").rglob("*") if p.is_file()} == before
+    assert dvo(["synth", "--flow", "--out", str(tmp_path / "flow"), "--resume"]) == 2
+    assert "--resume applies to sequences" in capsys.readouterr().err

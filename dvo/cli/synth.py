@@ -1,14 +1,15 @@
 """`dvo synth`: render a synthetic dataset in the KITTI or TUM layout, or flow pairs in the FlyingChairs one.
 
     dvo synth --out data/synthetic/kitti --layout kitti --sequences 3 --frames 300 --size 64x192 \\
-        --seed 0 --motion car [--textureless-fraction 0.1] [--force]
+        --seed 0 --motion car [--textureless-fraction 0.1] [--force | --resume]
     dvo synth --flow --out data/synthetic/chairs --pairs 1000 --size 384x512 --seed 0 --motion car \\
         [--gap 2] [--force]
 
 `--flow` writes `data/NNNNN_img1.ppm`, `_img2.ppm`, `_flow.flo` (exact flow) and
 `FlyingChairs_train_val.txt` (the last 10 % val) instead of sequences; `--layout`, `--sequences` and
 `--frames` do not apply to it. Both forms refuse an `--out` that is a file, or a non-empty folder unless
-`--force` (a dataset root named by mistake keeps its poses), and delete nothing.
+`--force` (a dataset root named by mistake keeps its poses), and delete nothing. `--resume` continues a
+render of sequences that was stopped part way (the same options: a changed one is refused).
 """
 
 from __future__ import annotations
@@ -40,11 +41,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     flow.add_argument("--gap", type=positive_int, default=1, help="frames between the two images of a pair")
     parser.add_argument("--force", action="store_true",
                         help="write into a non-empty --out (replacing same-named files; nothing is deleted)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue an interrupted render into --out with the same options: keep the "
+                             "sequences it finished, render the others")
 
 
 def _flow(args: argparse.Namespace) -> None:
-    if args.textureless_fraction:
-        raise ConfigError("--textureless-fraction applies to sequences, not to --flow pairs")
+    for option, value in (("--textureless-fraction", args.textureless_fraction), ("--resume", args.resume)):
+        if value:
+            raise ConfigError(f"{option} applies to sequences, not to --flow pairs")
     start = time.perf_counter()
     summary = generate_flow(args.out, args.pairs, args.size, args.seed, args.motion, args.gap, args.force)
     print(f"dvo synth: wrote {summary.pairs} flow pairs ({summary.pairs - summary.val} train, {summary.val} val; "
@@ -58,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     start = time.perf_counter()
     folders = generate(args.out, args.layout, args.sequences, args.frames, args.size, args.seed, args.motion,
-                       args.textureless_fraction, force=args.force)
+                       args.textureless_fraction, force=args.force, resume=args.resume)
     print(f"dvo synth: wrote {len(folders)} sequences x {args.frames} frames ({args.layout} layout) to {args.out}"
           f" in {time.perf_counter() - start:.1f} s")
     return 0

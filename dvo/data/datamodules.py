@@ -354,7 +354,7 @@ class SyntheticDataModule(VODataModule):
         assert size is not None  # a synthetic dataset always has a size (its folder names it)
         return render_once(self.folders[prefix], lambda out: generate(
             out, self.layout, count, frames, size, seed, self.motion, textureless, room_objects=self.room_objects,
-            resume=True), resume=True)
+            force=True, resume=True), resume=True)  # the partial folder is render_once's own
 
     def read_sequence(self, name: str) -> Sequence:
         prefix = TEST_PREFIX if name.startswith(TEST_PREFIX) else ""

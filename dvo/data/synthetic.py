@@ -14,6 +14,7 @@ of two frames into their exact flow, and `generate_flow` writes FlyingChairs-lik
 from __future__ import annotations
 
 import itertools
+import json
 import math
 import multiprocessing
 import os
@@ -483,9 +484,9 @@ def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tu
 
     Sequence i is named `NN` = `i:02d` and uses seed `seed * SEED_STRIDE + i`; `room_objects`: see
     `make_sequence`. Returns the folders written by this call.
-    Each sequence written is marked in `out/.rendered/` until all are; with `resume`, `out` may hold what an
-    interrupted `generate` with the same arguments left there: the sequences it marked are kept, the others
-    rendered again (the caller vouches for the arguments: `SyntheticDataModule`'s folder names them all).
+    While it runs, `out/.rendered/` holds its settings and a mark for each sequence written (removed when all
+    are). With `resume`, an `out` that an interrupted `generate` left keeps the sequences it marked and the
+    others are rendered again; an `out` without marks is treated as without `resume`.
     Each sequence renders on one torch thread: the per-frame tensors are small, and on a loaded machine
     several threads spend far more time synchronising than computing (measured 20x slower on 2 busy
     cores). Sequences render in parallel in `workers` processes (default: one per core, at most one per
@@ -495,8 +496,19 @@ def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tu
         ConfigError: `out` is a file, or a non-empty folder and not `force` (`check_out`).
     """
     out = Path(out)
-    if not resume:
+    settings = {"layout": layout, "sequences": sequences, "frames": frames, "size": list(size), "seed": seed,
+                "motion": motion, "textureless_fraction": textureless_fraction, "room_objects": room_objects}
+    record = out / RENDERED_DIR / SETTINGS_FILE
+    if resume and record.is_file():
+        _check_resumed(record, settings)
+    else:
+        if resume and not force and out.is_dir() and any(out.iterdir()):
+            raise ConfigError(f"{out}: no interrupted render to resume there (no {RENDERED_DIR}/{SETTINGS_FILE}: "
+                              "finished, or not written by dvo synth)")
         check_out(out, force)
+        shutil.rmtree(record.parent, ignore_errors=True)  # marks of another render into a forced `out`
+        record.parent.mkdir(parents=True)
+        record.write_text(json.dumps(settings))
     jobs = [(out, layout, i, frames, tuple(size), motion, seed * SEED_STRIDE + i, textureless_fraction, room_objects)
             for i in range(sequences) if not _rendered(out, i).is_file()]
     workers = min(len(jobs), workers or os.cpu_count() or 1)
@@ -509,7 +521,21 @@ def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tu
     return folders
 
 
-RENDERED_DIR = ".rendered"  # `generate`'s marks of the sequences written, while it runs
+RENDERED_DIR = ".rendered"  # `generate`'s settings and marks of the sequences written, while it runs
+SETTINGS_FILE = "settings.json"
+
+
+def _check_resumed(record: Path, settings: dict) -> None:
+    """Refuse to resume a `generate` into a folder that one with other settings left."""
+    try:
+        before = json.loads(record.read_text())
+    except (OSError, ValueError) as err:
+        raise ConfigError(f"{record}: unreadable settings of an interrupted render ({err})") from None
+    changed = sorted(key for key in settings if before.get(key) != settings[key])
+    if changed:
+        raise ConfigError(f"{record.parent.parent}: an interrupted render with other settings is there "
+                          f"({', '.join(f'{k} {before.get(k)} -> {settings[k]}' for k in changed)}); "
+                          "render elsewhere, or --force without resuming")
 
 
 def _rendered(out: Path, i: int) -> Path:
