@@ -47,11 +47,16 @@ tum() {
 tum-probes() {
   tum_stage1=(--config conf/stages/demo_pairs.yaml --config conf/experiments/evidence_tum.yaml)
   for sweep in evidence_tum_probe evidence_tum_probe_size evidence_tum_probe_data evidence_tum_probe_clutter \
-               evidence_tum_probe_furnished_size evidence_tum_probe_furnished_steps evidence_tum_probe_furnished_data; do
+               evidence_tum_probe_furnished_size evidence_tum_probe_furnished_steps evidence_tum_probe_furnished_data \
+               evidence_tum_probe_furnished_long evidence_tum_probe_furnished_rooms; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs
   done
   [ -f runs/evidence_tum_pairs_test/results.json ] || $DVO test "${tum_stage1[@]}" --name evidence_tum_pairs_test \
     --runs_dir runs --wandb false --ckpt_path runs/evidence_tum_pairs-seed0/checkpoints/last.ckpt
+  # The untrained network on the furnished 128x192 test set of the last probes.
+  [ -f runs/evidence_tum_furnished128_untrained/results.json ] || $DVO test "${TUM[@]}" \
+    --config conf/experiments/evidence_tum_furnished.yaml --data.init_args.image_size "[128, 192]" \
+    --data.init_args.sequences 164 --name evidence_tum_furnished128_untrained --runs_dir runs --wandb false
 }
 
 # The TUM layout in furnished rooms (48 boxes a room, conf/experiments/evidence_tum_furnished.yaml): stage 1 is
