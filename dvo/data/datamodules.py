@@ -253,9 +253,10 @@ def render_once(folder: Path, render: Callable[[Path], object], resume: bool = F
     """`render(partial)` into `<folder>.partial` beside `folder`, renamed to `folder` when complete (marked by a
     `.complete` file); nothing happens when `folder` is complete already. Returns `folder`.
 
-    One process renders at a time (the lock file `.<folder name>.lock` beside it): another one, a second sweep cell or a DDP
-    rank, waits and then finds the dataset complete. An interrupted render leaves `partial`; with `resume`
-    the next `render(partial)` continues it (the renderer keeps what is finished), without it starts over.
+    One process renders at a time (the lock file `.<folder name>.lock` beside it): another one, a second
+    sweep cell or a DDP rank, waits and then finds the dataset complete. An interrupted render leaves
+    `partial`; with `resume` the next `render(partial)` continues it (the renderer keeps what is finished),
+    without it starts over.
     """
     if (folder / _COMPLETE).is_file():
         return folder
@@ -290,7 +291,8 @@ class SyntheticDataModule(VODataModule):
     The data lives in `root/<layout>-<motion>-<sequences>x<frames>-<H>x<W>-seed<seed>-tl<fraction>` (and
     `-obj<room_objects>` when given), so
     other generation settings never reuse stale frames; it is generated into a partial folder renamed
-    when complete, and a render interrupted part way resumes from the sequences it finished (`render_once`). The last `val_count` sequences form the val split, the others train; the test split is the
+    when complete, and a render interrupted part way resumes from the sequences it finished
+    (`render_once`). The last `val_count` sequences form the val split, the others train; the test split is the
     val split, or, with `test_count` > 0, a separate dataset of `test_count` sequences of `test_frames` frames
     rendered from `test_seed` (other streets, other motion, longer sequences), named `test-<name>`.
 
