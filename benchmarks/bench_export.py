@@ -77,14 +77,6 @@ def _backends(step: WindowStep, metadata: ExportMetadata, folder: Path,
     return backends, setup, skipped
 
 
-def window_flops(step: WindowStep, frames: np.ndarray) -> int:
-    """Floating-point operations of one window (torch's FlopCounterMode: convolutions and matrix products,
-    a multiply-add counted as 2)."""
-    with torch.no_grad(), FlopCounterMode(display=False) as counter:
-        step(torch.from_numpy(frames))
-    return counter.get_total_flops()
-
-
 def _preset(preset: str) -> list[Result]:
     width, H, W, repeats = PRESETS[preset]
     torch.manual_seed(0)
@@ -95,13 +87,17 @@ def _preset(preset: str) -> list[Result]:
     note = f"full, width {width:g}, {W}x{H}, T={WINDOW}, batch 1, CPU, {torch.get_num_threads()} threads"
     with tempfile.TemporaryDirectory() as folder:
         backends, setup, skipped = _backends(step, metadata, Path(folder), frames)
-        reference = {name: backend(frames) for name, backend in backends.items()}  # warm-up, and the poses
+        # warm-up, and the poses; the eager one also counts the window's floating-point operations (torch's
+        # FlopCounterMode: convolutions and matrix products, a multiply-add counted as 2)
+        with FlopCounterMode(display=False) as counter:
+            reference = {"eager": backends["eager"](frames)}
+        reference |= {name: backend(frames) for name, backend in backends.items() if name != "eager"}
         times: dict[str, list[float]] = {name: [] for name in backends}
         for _ in range(repeats):
             for name, backend in backends.items():
                 times[name].append(_timed(lambda b=backend: b(frames)))
     fps = {name: (WINDOW - 1) / statistics.median(t) for name, t in times.items()}
-    gflop = window_flops(step, frames) / (WINDOW - 1) / 1e9
+    gflop = counter.get_total_flops() / (WINDOW - 1) / 1e9
     results = [Result(SUITE, f"{preset} {name}", value, "frames/s", f"{note}, median of {repeats} windows")
                for name, value in fps.items()]
     results.append(Result(SUITE, f"{preset} GFLOP per frame", gflop, "GFLOP", f"{note}, FlopCounterMode"))

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from dvo.core.poses import relative_poses, rotation_angle
+from dvo.core.stats import pearson
 from dvo.data.datamodules import every
 from dvo.data.select import read
 from dvo.data.sequence import SequenceReader
@@ -49,9 +50,9 @@ def main() -> None:
         m = (rotation >= lo) & (rotation <= hi)
         ratio = speed_e[m].mean() / speed_g[m].mean()
         print(f"true rotation {np.degrees(lo):.2f}-{np.degrees(hi):.2f} deg ({m.sum()} steps): speed corr "
-              f"{np.corrcoef(speed_e[m], speed_g[m])[0, 1]:.3f}, mean estimated / true {ratio:.2f}")
+              f"{pearson(speed_e[m], speed_g[m]):.3f}, mean estimated / true {ratio:.2f}")
     for axis, label in enumerate("xyz"):
-        print(f"t{label} (camera frame): corr {np.corrcoef(e[:, axis, 3], g[:, axis, 3])[0, 1]:.3f}, std true "
+        print(f"t{label} (camera frame): corr {pearson(e[:, axis, 3], g[:, axis, 3]):.3f}, std true "
               f"{g[:, axis, 3].std():.4f} m, estimated {e[:, axis, 3].std():.4f} m")
 
 

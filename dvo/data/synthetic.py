@@ -549,9 +549,7 @@ def _render_job(job: tuple) -> Path:
     out, layout, i, frames, size, motion, seed, fraction, room_objects = job
     with _one_thread():
         folder = _write(out, layout, i, make_sequence(frames, size, motion, seed, fraction, room_objects))
-    mark = _rendered(out, i)
-    mark.parent.mkdir(exist_ok=True)
-    mark.touch()
+    _rendered(out, i).touch()  # `generate` made the folder before the first job
     return folder
 
 
