@@ -115,6 +115,35 @@ def test_synthetic_separate_test_set(tmp_path):
     assert other.folders["test-"].name.endswith("-tl0.5") and not other.folder.exists()
 
 
+def test_train_phases_start_a_window_at_every_frame(tmp_path):
+    """At frame_step 3, `train_phases` gives training windows from all 3 phases of the footage (every frame starts
+    one, its frames 3 apart), where by default only every 3rd frame is seen; validation stays at phase 0."""
+    common = {"root": str(tmp_path / "synth"), "layout": "tum", "motion": "handheld", "sequences": 3, "frames": 12,
+              "image_size": [16, 24], "seq_len": 2, "cache_dir": str(tmp_path / "cache"), "frame_step": 3}
+    plain, phases = SyntheticDataModule(**common), SyntheticDataModule(**common, train_phases=True)
+    full = {r.name: r.timestamps for r in SyntheticDataModule(**{**common, "frame_step": 1}).sequences("train")}
+
+    def starts(dm: SyntheticDataModule) -> dict[str, list[int]]:
+        """Sequence -> the footage's frames that start a training window (each window's frames 3 apart)."""
+        found: dict[str, list[int]] = {}
+        for item in dm.train_dataset():
+            frames = [int(torch.searchsorted(full[item["sequence"]], t)) for t in item["timestamps"]]
+            assert torch.equal(full[item["sequence"]][frames], item["timestamps"]) and frames[1] - frames[0] == 3
+            found.setdefault(item["sequence"], []).append(frames[0])
+        return {name: sorted(frames) for name, frames in found.items()}
+
+    assert starts(plain) == {name: [0, 3, 6] for name in full}
+    assert starts(phases) == {name: list(range(9)) for name in full}
+    # the pose labels of a phase-1 window are the footage's motion over those frames
+    window = phases.train_dataset()[len(plain.train_dataset())]
+    poses = SyntheticDataModule(**{**common, "frame_step": 1}).sequences("train")[0].poses
+    expected = torch.linalg.inv(poses[1]) @ poses[4]
+    assert torch.allclose(window["rel_poses"][0].double(), expected, atol=1e-6)
+    assert [len(r) for r in phases.sequences("val")] == [len(r) for r in plain.sequences("val")] == [4]
+    with pytest.raises(DataError, match="too few for frame_step 3 from frame 2"):
+        SyntheticDataModule(**{**common, "frames": 7}, train_phases=True).train_dataset()
+
+
 def test_render_once_renders_once_while_others_wait(tmp_path):
     """Two processes' worth of callers (threads, each its own lock handle) on one dataset: one renders, the
     other waits for it and finds the dataset complete."""

@@ -117,14 +117,19 @@ class SequenceDataModule(L.LightningDataModule):
         return self._sequence_loader("test")
 
 
-def every(sequence: Sequence, step: int) -> Sequence:
-    """The sequence at every `step`-th frame (frames, timestamps, poses), itself when `step` is 1."""
+def every(sequence: Sequence, step: int, phase: int = 0) -> Sequence:
+    """The sequence at every `step`-th frame from frame `phase` (frames, timestamps, poses), itself when `step`
+    is 1."""
     if step == 1:
         return sequence
-    if len(sequence) < 2 * step:
-        raise DataError(f"sequence {sequence.name}: {len(sequence)} frames are too few for frame_step {step}")
-    poses = None if sequence.poses is None else sequence.poses[::step]
-    return dataclasses.replace(sequence, frames=sequence.frames[::step], timestamps=sequence.timestamps[::step],
+    if not 0 <= phase < step:
+        raise ConfigError(f"phase {phase} must be in [0, {step}) for frame_step {step}")
+    if len(sequence) - phase < 2 * step:
+        raise DataError(f"sequence {sequence.name}: {len(sequence)} frames are too few for frame_step {step}"
+                        + (f" from frame {phase}" if phase else ""))
+    frames = slice(phase, None, step)
+    poses = None if sequence.poses is None else sequence.poses[frames]
+    return dataclasses.replace(sequence, frames=sequence.frames[frames], timestamps=sequence.timestamps[frames],
                                poses=poses)
 
 
@@ -143,12 +148,17 @@ class VODataModule(SequenceDataModule):
         frame_step: every sequence of every split is read at every `frame_step`-th frame (a lower frame
             rate: 30 Hz TUM footage at 3 is 10 Hz, three times the image motion between frames). The
             timestamps and poses follow, so RPE per second and drift stay comparable.
+        train_phases: with `frame_step` k > 1, the training windows come from all k phases of each training
+            sequence (frames p, p + k, p + 2k, ... for p < k), each read as its own sequence: k times the
+            windows of the same footage at the same frame rate, where by default the frames between are never
+            seen. Validation and test read phase 0 as always.
     """
 
     def __init__(self, train_sequences: list[str], val_sequences: list[str], test_sequences: list[str],
                  image_size: list[int], seq_len: int = 11, stride: int = 1, skips: list[int] | None = None,
                  batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
-                 cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1) -> None:
+                 cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1,
+                 train_phases: bool = False) -> None:
         super().__init__()
         if image_size and (len(image_size) != 2 or min(image_size) < 1):
             raise ConfigError(f"image_size must be [H, W] with positive sizes, got {image_size}")
@@ -156,6 +166,7 @@ class VODataModule(SequenceDataModule):
         self.image_size = (image_size[0], image_size[1]) if image_size else None
         self.seq_len, self.stride, self.skips = seq_len, stride, list(skips or [1])
         self.batch_size, self.num_workers, self.frame_step = batch_size, num_workers, frame_step
+        self.train_phases = train_phases
         self.cache = FrameCache(cache_dir) if cache_dir is not None else None
         self._readers: dict[str, list[SequenceReader]] = {}
 
@@ -185,7 +196,11 @@ class VODataModule(SequenceDataModule):
                 self.sequences(split)
 
     def train_dataset(self) -> WindowDataset:
-        return WindowDataset(self.sequences("train"), self.seq_len, self.stride, self.skips)
+        readers = self.sequences("train")
+        if self.train_phases and self.frame_step > 1:
+            readers = readers + [self._reader(every(self.read_sequence(name), self.frame_step, phase))
+                                 for phase in range(1, self.frame_step) for name in self.splits["train"]]
+        return WindowDataset(readers, self.seq_len, self.stride, self.skips)
 
     def train_dataloader(self) -> DataLoader:
         dataset = self.train_dataset()
@@ -211,12 +226,13 @@ class KittiDataModule(VODataModule):
                  val_sequences: list[str] | None = None, test_sequences: list[str] | None = None,
                  camera: str = "image_2", image_size: list[int] | None = None, seq_len: int = 11, stride: int = 1,
                  skips: list[int] | None = None, batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
-                 cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1) -> None:
+                 cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1,
+                 train_phases: bool = False) -> None:
         super().__init__(KITTI_TRAIN if train_sequences is None else train_sequences,
                          KITTI_TEST if val_sequences is None else val_sequences,
                          KITTI_TEST if test_sequences is None else test_sequences,
                          KITTI_IMAGE_SIZE if image_size is None else image_size, seq_len, stride, skips,
-                         batch_size, num_workers, cache_dir, frame_step)
+                         batch_size, num_workers, cache_dir, frame_step, train_phases)
         self.root, self.camera = root, camera
 
     def read_sequence(self, name: str) -> Sequence:
@@ -237,12 +253,13 @@ class TumDataModule(VODataModule):
                  val_sequences: list[str] | None = None, test_sequences: list[str] | None = None,
                  missing_gt: str = "drop", image_size: list[int] | None = None, seq_len: int = 11, stride: int = 1,
                  skips: list[int] | None = None, batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
-                 cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1) -> None:
+                 cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1,
+                 train_phases: bool = False) -> None:
         super().__init__(TUM_TRAIN if train_sequences is None else train_sequences,
                          TUM_TEST if val_sequences is None else val_sequences,
                          TUM_TEST if test_sequences is None else test_sequences,
                          TUM_IMAGE_SIZE if image_size is None else image_size, seq_len, stride, skips,
-                         batch_size, num_workers, cache_dir, frame_step)
+                         batch_size, num_workers, cache_dir, frame_step, train_phases)
         self.root, self.missing_gt = root, missing_gt
 
     def read_sequence(self, name: str) -> Sequence:
@@ -322,7 +339,7 @@ class SyntheticDataModule(VODataModule):
                  test_textureless_fraction: float | None = None, seq_len: int = 11, stride: int = 1,
                  skips: list[int] | None = None, batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
                  cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1,
-                 room_objects: int | None = None) -> None:
+                 room_objects: int | None = None, train_phases: bool = False) -> None:
         size = list(SYNTH_IMAGE_SIZE if image_size is None else image_size)
         test_seed = seed + 1 if test_seed is None else test_seed
         if test_count and test_seed == seed:
@@ -332,7 +349,7 @@ class SyntheticDataModule(VODataModule):
         held = names[len(names) - val_count :] if val_count else []
         test = [f"{TEST_PREFIX}{name}" for name in synthetic_names(layout, test_count)] if test_count else held
         super().__init__(names[: len(names) - val_count], held, test, size, seq_len, stride, skips, batch_size,
-                         num_workers, cache_dir, frame_step)
+                         num_workers, cache_dir, frame_step, train_phases)
         self.layout, self.motion, self.room_objects = layout, motion, room_objects
         # name prefix -> (sequences, frames, seed, textureless fraction)
         self.datasets = {"": (sequences, frames, seed, textureless_fraction)}
@@ -377,7 +394,8 @@ def synthetic_names(layout: str, count: int) -> list[str]:
 
 VO_DATAMODULES: dict[str, type[VODataModule]] = {
     "kitti": KittiDataModule, "tum": TumDataModule, "synthetic": SyntheticDataModule}
-SHARED_ARGS = ("image_size", "seq_len", "stride", "skips", "batch_size", "num_workers", "cache_dir", "frame_step")
+SHARED_ARGS = ("image_size", "seq_len", "stride", "skips", "batch_size", "num_workers", "cache_dir", "frame_step",
+               "train_phases")
 
 
 class MixedDataModule(SequenceDataModule):
@@ -400,14 +418,14 @@ class MixedDataModule(SequenceDataModule):
         epoch_size: training windows per epoch; default the total number of windows.
         seed: seeds the weighted sampler.
         image_size: [H, W] of every component's frames.
-        seq_len, stride, skips, batch_size, num_workers, cache_dir, frame_step: see `VODataModule`.
+        seq_len, stride, skips, batch_size, num_workers, cache_dir, frame_step, train_phases: see `VODataModule`.
     """
 
     def __init__(self, components: dict[str, dict], image_size: list[int], weights: dict[str, float] | None = None,
                  epoch_size: int | None = None, seed: int = 0, seq_len: int = 11, stride: int = 1,
                  skips: list[int] | None = None, batch_size: PositiveInt = 4,
                  num_workers: NonNegativeInt = 0, cache_dir: str | None = DEFAULT_CACHE_DIR,
-                 frame_step: PositiveInt = 1) -> None:
+                 frame_step: PositiveInt = 1, train_phases: bool = False) -> None:
         super().__init__()
         if not components:
             raise ConfigError("MixedDataModule needs at least one component")
@@ -417,7 +435,7 @@ class MixedDataModule(SequenceDataModule):
                               f"{sorted(components)}")
         shared = {"image_size": image_size, "seq_len": seq_len, "stride": stride,
                   "skips": skips, "batch_size": batch_size, "num_workers": num_workers, "cache_dir": cache_dir,
-                  "frame_step": frame_step}
+                  "frame_step": frame_step, "train_phases": train_phases}
         self.components: dict[str, VODataModule] = {}
         for name, spec in components.items():
             spec = dict(spec)
