@@ -9,6 +9,7 @@ import torch.nn.functional as F
 
 from dvo.cli import main
 from dvo.data.chairs import ChairsDataset, read_flo
+from dvo.data.images import read_rgb
 from dvo.data.synthetic import flow_mask, flow_pair, flow_sequence, optical_flow, render
 from dvo.geometry import inverse, make_pose
 
@@ -105,6 +106,28 @@ def test_synth_flow_round_trips_through_chairs_dataset(tmp_path, capsys):
     np.testing.assert_array_equal(read_flo(out / "data" / "00001_flow.flo"), flow)
     np.testing.assert_array_equal(item["images"].permute(0, 2, 3, 1).numpy(), np.stack([image_1, image_2]))
     assert np.abs(flow).max() > 0.5
+
+
+def test_synth_room_objects_furnish_flow_pairs_and_sequences(tmp_path, capsys):
+    """`--room-objects` furnishes the hand-held rooms of the flow pairs and of the sequences alike; a street
+    scene has no room to furnish."""
+    out = tmp_path / "chairs"
+    assert synth(out, "--pairs", "1", "--motion", "handheld", "--gap", "2", "--room-objects", "40") == 0
+    rooms = {n: flow_sequence(0, CLI_SIZE, "handheld", seed=1, gap=2, room_objects=n) for n in (None, 40)}
+    np.testing.assert_array_equal(read_flo(out / "data" / "00001_flow.flo"), flow_pair(rooms[40], 0, 2)[2])
+    # the same path through another room: some view of the furniture moves otherwise than the bare room's walls
+    assert any(not np.array_equal(*(flow_pair(rooms[n], first, first + 2)[2] for n in rooms))
+               for first in range(0, 200, 40))
+    first_frames = []
+    for name, extra in (("rooms", ["--room-objects", "40"]), ("bare", [])):
+        assert main(["synth", "--out", str(tmp_path / name), "--size", "32x96", "--layout", "tum", "--motion",
+                     "handheld", "--sequences", "1", "--frames", "2", *extra]) == 0
+        (sequence,) = (tmp_path / name).glob("rgbd_dataset_synth_*")
+        first_frames.append(read_rgb(sorted((sequence / "rgb").glob("*.png"))[0]))
+    assert not np.array_equal(*first_frames)
+    capsys.readouterr()
+    assert synth(tmp_path / "street", "--pairs", "1", "--room-objects", "40") == 2
+    assert "the car motion's scene is not a room" in capsys.readouterr().err
 
 
 def test_synth_flow_refuses_a_non_empty_out(tmp_path, capsys):

@@ -33,6 +33,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of everything random")
     parser.add_argument("--motion", choices=sorted(MOTIONS), default="car",
                         help="car: street scene, 10 Hz; handheld: room, 30 Hz, abrupt jumps")
+    parser.add_argument("--room-objects", type=int, default=None,
+                        help="furniture boxes of each hand-held room (default 14), sequences and flow pairs")
     parser.add_argument("--textureless-fraction", type=fraction, default=0.0,
                         help="share of each sequence (one stretch) rendered in flat colours")
     flow = parser.add_argument_group("flow pairs (FlyingChairs layout)")
@@ -51,7 +53,8 @@ def _flow(args: argparse.Namespace) -> None:
         if value:
             raise ConfigError(f"{option} applies to sequences, not to --flow pairs")
     start = time.perf_counter()
-    summary = generate_flow(args.out, args.pairs, args.size, args.seed, args.motion, args.gap, args.force)
+    summary = generate_flow(args.out, args.pairs, args.size, args.seed, args.motion, args.gap, args.force,
+                            args.room_objects)
     print(f"dvo synth: wrote {summary.pairs} flow pairs ({summary.pairs - summary.val} train, {summary.val} val; "
           f"{summary.skipped} skipped) of {args.size[0]}x{args.size[1]} to {args.out}, flow mean "
           f"{summary.mean_flow:.1f} px, max {summary.max_flow:.1f} px, in {time.perf_counter() - start:.1f} s")
@@ -63,7 +66,8 @@ def run(args: argparse.Namespace) -> int:
         return 0
     start = time.perf_counter()
     folders = generate(args.out, args.layout, args.sequences, args.frames, args.size, args.seed, args.motion,
-                       args.textureless_fraction, force=args.force, resume=args.resume)
+                       args.textureless_fraction, force=args.force, room_objects=args.room_objects,
+                       resume=args.resume)
     print(f"dvo synth: wrote {len(folders)} sequences x {args.frames} frames ({args.layout} layout) to {args.out}"
           f" in {time.perf_counter() - start:.1f} s")
     return 0

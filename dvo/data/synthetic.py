@@ -675,11 +675,13 @@ class FlowSetSummary:
     max_flow: float
 
 
-def flow_sequence(index: int, size: tuple[int, int], motion: str, seed: int, gap: int) -> SyntheticSequence:
+def flow_sequence(index: int, size: tuple[int, int], motion: str, seed: int, gap: int,
+                  room_objects: int | None = None) -> SyntheticSequence:
     """Sequence `index` of the flow pairs: seed `seed * SEED_STRIDE + index`, long enough for
-    `FLOW_PAIRS_PER_SEQUENCE` candidate pairs (frames `j * FLOW_PAIR_SPACING` and `gap` frames later)."""
+    `FLOW_PAIRS_PER_SEQUENCE` candidate pairs (frames `j * FLOW_PAIR_SPACING` and `gap` frames later);
+    `room_objects`: see `make_sequence`."""
     frames = (FLOW_PAIRS_PER_SEQUENCE - 1) * FLOW_PAIR_SPACING + gap + 1
-    return make_sequence(frames, size, motion, seed * SEED_STRIDE + index)
+    return make_sequence(frames, size, motion, seed * SEED_STRIDE + index, room_objects=room_objects)
 
 
 def flow_pair(sequence: SyntheticSequence, first: int, second: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -693,11 +695,11 @@ def flow_pair(sequence: SyntheticSequence, first: int, second: int) -> tuple[np.
     return to_uint8(render_1.image), to_uint8(image_2), flow.permute(1, 2, 0).numpy()
 
 
-def _flow_candidates(size: tuple[int, int], motion: str, seed: int,
-                     gap: int) -> Iterator[tuple[SyntheticSequence, int]]:
+def _flow_candidates(size: tuple[int, int], motion: str, seed: int, gap: int,
+                     room_objects: int | None) -> Iterator[tuple[SyntheticSequence, int]]:
     """(sequence, first frame) of the candidate pairs, in order, without end."""
     for index in itertools.count():
-        sequence = flow_sequence(index, size, motion, seed, gap)
+        sequence = flow_sequence(index, size, motion, seed, gap, room_objects)
         for first in range(0, FLOW_PAIRS_PER_SEQUENCE * FLOW_PAIR_SPACING, FLOW_PAIR_SPACING):
             yield sequence, first
 
@@ -733,13 +735,13 @@ def _check_flow_out(out: Path, pairs: int, force: bool) -> None:
 
 
 def generate_flow(out: str | Path, pairs: int, size: tuple[int, int], seed: int, motion: str, gap: int = 1,
-                  force: bool = False) -> FlowSetSummary:
+                  force: bool = False, room_objects: int | None = None) -> FlowSetSummary:
     """Render `pairs` FlyingChairs-like pairs with their exact flow into `out` (`dvo.data.chairs` layout).
 
     Candidate pairs are frames (`j * FLOW_PAIR_SPACING`, `+ gap`) of the sequences `flow_sequence(0, ...)`,
     `flow_sequence(1, ...)`, ..., in order; a candidate with a point passing behind the camera (no finite
     flow) is skipped. Pair i is `data/<i:05d>_img1.ppm`, `_img2.ppm`, `_flow.flo`; the last `val_count`
-    pairs form the val split of `FlyingChairs_train_val.txt`.
+    pairs form the val split of `FlyingChairs_train_val.txt`. `room_objects`: see `make_sequence`.
 
     Raises:
         ConfigError: `out` is not empty and not `force`, or holds pairs this run would not overwrite; too
@@ -750,7 +752,7 @@ def generate_flow(out: str | Path, pairs: int, size: tuple[int, int], seed: int,
         raise ConfigError(f"--pairs must lie in 1 ... {10**PAIR_DIGITS - 1}, got {pairs}")
     _check_flow_out(out, pairs, force)
     written, skipped, total, largest = 0, 0, 0.0, 0.0
-    candidates = _flow_candidates(size, motion, seed, gap)
+    candidates = _flow_candidates(size, motion, seed, gap, room_objects)
     with _one_thread():
         while written < pairs:
             sequence, first = next(candidates)
