@@ -45,18 +45,27 @@ tum() {
 # The probes of why the TUM-layout stage 1 does not read the translation (docs/results.md, "TUM layout"): one
 # change each against evidence_tum_pairs; the stage-1 checkpoint itself tested on the ablation's test set.
 tum-probes() {
+  stage0
   tum_stage1=(--config conf/stages/demo_pairs.yaml --config conf/experiments/evidence_tum.yaml)
   for sweep in evidence_tum_probe evidence_tum_probe_size evidence_tum_probe_data evidence_tum_probe_clutter \
                evidence_tum_probe_furnished_size evidence_tum_probe_furnished_steps evidence_tum_probe_furnished_data \
-               evidence_tum_probe_furnished_long evidence_tum_probe_furnished_rooms; do
+               evidence_tum_probe_furnished_long evidence_tum_probe_furnished_rooms evidence_tum_flow \
+               evidence_tum_probe_furnished_flow evidence_tum_probe_furnished_seeds evidence_tum_probe_furnished_rate; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs
   done
+  # The control and its change side by side, one thread each (as measured).
+  $DVO sweep conf/sweeps/evidence_tum_probe_furnished_phases.yaml --runs-dir runs --jobs 2
   [ -f runs/evidence_tum_pairs_test/results.json ] || $DVO test "${tum_stage1[@]}" --name evidence_tum_pairs_test \
     --runs_dir runs --wandb false --ckpt_path runs/evidence_tum_pairs-seed0/checkpoints/last.ckpt
   # The untrained network on the furnished 128x192 test set of the last probes.
   [ -f runs/evidence_tum_furnished128_untrained/results.json ] || $DVO test "${TUM[@]}" \
     --config conf/experiments/evidence_tum_furnished.yaml --data.init_args.image_size "[128, 192]" \
     --data.init_args.sequences 164 --name evidence_tum_furnished128_untrained --runs_dir runs --wandb false
+  # ... and read at 5 Hz (the rate probe's test).
+  [ -f runs/evidence_tum_furnished128_5hz_untrained/results.json ] || $DVO test "${TUM[@]}" \
+    --config conf/experiments/evidence_tum_furnished.yaml --data.init_args.image_size "[128, 192]" \
+    --data.init_args.sequences 164 --data.init_args.frame_step 6 --name evidence_tum_furnished128_5hz_untrained \
+    --runs_dir runs --wandb false
 }
 
 # The TUM layout in furnished rooms (48 boxes a room, conf/experiments/evidence_tum_furnished.yaml): stage 1 is

@@ -6,7 +6,7 @@ configs: [conf/stages/demo_pairs.yaml, conf/experiments/evidence_tum.yaml, conf/
 args: [--model.init_args.network.init_args.encoder_weights, runs/evidence_flow-seed0/checkpoints/last.ckpt,
        --data.init_args.image_size, "[128, 192]", --trainer.max_steps, "3000", --data.init_args.sequences, "164"]
 grid:
-  seed_everything: [1]
+  seed_everything: [1, 2]
 labels:
   seed_everything: seed
 test: true
