@@ -118,12 +118,10 @@ class SequenceDataModule(L.LightningDataModule):
 
 
 def every(sequence: Sequence, step: int, phase: int = 0) -> Sequence:
-    """The sequence at every `step`-th frame from frame `phase` (frames, timestamps, poses), itself when `step`
-    is 1."""
+    """The sequence at every `step`-th frame from frame `phase` < `step` (frames, timestamps, poses), itself when
+    `step` is 1."""
     if step == 1:
         return sequence
-    if not 0 <= phase < step:
-        raise ConfigError(f"phase {phase} must be in [0, {step}) for frame_step {step}")
     if len(sequence) - phase < 2 * step:
         raise DataError(f"sequence {sequence.name}: {len(sequence)} frames are too few for frame_step {step}"
                         + (f" from frame {phase}" if phase else ""))
@@ -503,8 +501,7 @@ class SyntheticFlowDataModule(ChairsDataModule):
     paper's FlyingChairs pretraining of the encoder on data the renderer makes.
 
     The pairs live in `root/flow-<motion>-<pairs>-<H>x<W>-seed<seed>-gap<gap>` (and `-obj<room_objects>` when
-    given), rendered into a temporary
-    folder renamed when complete, and are read by the FlyingChairs reader.
+    given), rendered into a temporary folder renamed when complete, and are read by the FlyingChairs reader.
 
     Args:
         root: parent folder of the rendered sets.
