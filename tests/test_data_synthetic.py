@@ -1,5 +1,7 @@
 """Synthetic generator: exact geometry through the written files, determinism, the CLI and both layouts."""
 
+from pathlib import Path
+
 import cv2
 import numpy as np
 import pytest
@@ -143,7 +145,7 @@ def test_synth_refuses_a_dataset_root_that_holds_data(shared_data, tmp_path, cap
 def test_rooms_take_more_furniture_on_the_same_camera_path(tmp_path) -> None:
     """`room_objects` furnishes the hand-held rooms (the poses are drawn before the scene, so the path stays);
     it is refused for the street scene and below 0, and names the rendered dataset's folder."""
-    from dvo.data.datamodules import SyntheticDataModule
+    from dvo.data.datamodules import SyntheticDataModule, SyntheticFlowDataModule
 
     plain, furnished = (make_sequence(4, (8, 16), "handheld", 7, room_objects=n) for n in (None, 40))
     np.testing.assert_array_equal(plain.poses, furnished.poses)
@@ -154,6 +156,9 @@ def test_rooms_take_more_furniture_on_the_same_camera_path(tmp_path) -> None:
         make_sequence(4, (8, 16), "handheld", 7, room_objects=-1)
     names = [SyntheticDataModule(str(tmp_path), "tum", "handheld", room_objects=n).folder.name for n in (None, 40)]
     assert names == ["tum-handheld-4x300-64x192-seed0-tl0", "tum-handheld-4x300-64x192-seed0-tl0-obj40"]
+    flows = [Path(SyntheticFlowDataModule(str(tmp_path), motion="handheld", room_objects=n).root).name
+             for n in (None, 40)]
+    assert flows == ["flow-handheld-1000-64x192-seed100-gap1", "flow-handheld-1000-64x192-seed100-gap1-obj40"]
 
 
 def test_an_interrupted_generate_resumes_to_the_same_files(tmp_path, monkeypatch) -> None:
