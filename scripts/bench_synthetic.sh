@@ -68,14 +68,15 @@ tum-probes() {
     --runs_dir runs --wandb false
 }
 
-# The TUM layout in furnished rooms (48 boxes a room, conf/experiments/evidence_tum_furnished.yaml): stage 1 is
-# the furniture probe's run, then the untrained network and the ablation on the furnished test set.
+# The TUM layout in furnished rooms at 128x192 (48 boxes a room, conf/experiments/evidence_tum_furnished.yaml):
+# stage 1 is the control cell of the phases probe (160 rooms, 3,000 steps), then the untrained network and the
+# ablation on the furnished test set.
 tum-furnished() {
   stage0
-  $DVO sweep conf/sweeps/evidence_tum_probe_clutter.yaml --runs-dir runs
-  [ -f runs/evidence_tum_furnished_untrained/results.json ] || $DVO test "${TUM[@]}" \
-    --config conf/experiments/evidence_tum_furnished.yaml --name evidence_tum_furnished_untrained --runs_dir runs \
-    --wandb false
+  $DVO sweep conf/sweeps/evidence_tum_probe_furnished_phases.yaml --runs-dir runs --jobs 2
+  [ -f runs/evidence_tum_furnished128_untrained/results.json ] || $DVO test "${TUM[@]}" \
+    --config conf/experiments/evidence_tum_furnished.yaml --data.init_args.image_size "[128, 192]" \
+    --data.init_args.sequences 164 --name evidence_tum_furnished128_untrained --runs_dir runs --wandb false
   $DVO sweep conf/sweeps/evidence_tum_furnished_ablation.yaml --runs-dir runs --jobs 2
 }
 
