@@ -121,7 +121,8 @@ def test_train_phases_start_a_window_at_every_frame(tmp_path):
     common = {"root": str(tmp_path / "synth"), "layout": "tum", "motion": "handheld", "sequences": 3, "frames": 12,
               "image_size": [16, 24], "seq_len": 2, "cache_dir": str(tmp_path / "cache"), "frame_step": 3}
     plain, phases = SyntheticDataModule(**common), SyntheticDataModule(**common, train_phases=True)
-    full = {r.name: r.timestamps for r in SyntheticDataModule(**{**common, "frame_step": 1}).sequences("train")}
+    footage = SyntheticDataModule(**{**common, "frame_step": 1}).sequences("train")
+    full = {r.name: r.timestamps for r in footage}
 
     def starts(dm: SyntheticDataModule) -> dict[str, list[int]]:
         """Sequence -> the footage's frames that start a training window (each window's frames 3 apart)."""
@@ -136,7 +137,7 @@ def test_train_phases_start_a_window_at_every_frame(tmp_path):
     assert starts(phases) == {name: list(range(9)) for name in full}
     # the pose labels of a phase-1 window are the footage's motion over those frames
     window = phases.train_dataset()[len(plain.train_dataset())]
-    poses = SyntheticDataModule(**{**common, "frame_step": 1}).sequences("train")[0].poses
+    poses = footage[0].poses
     expected = torch.linalg.inv(poses[1]) @ poses[4]
     assert torch.allclose(window["rel_poses"][0].double(), expected, atol=1e-6)
     assert [len(r) for r in phases.sequences("val")] == [len(r) for r in plain.sequences("val")] == [4]

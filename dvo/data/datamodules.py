@@ -196,8 +196,9 @@ class VODataModule(SequenceDataModule):
     def train_dataset(self) -> WindowDataset:
         readers = self.sequences("train")
         if self.train_phases and self.frame_step > 1:
-            readers = readers + [self._reader(every(self.read_sequence(name), self.frame_step, phase))
-                                 for phase in range(1, self.frame_step) for name in self.splits["train"]]
+            footage = [self.read_sequence(name) for name in self.splits["train"]]  # read once for every phase
+            readers = readers + [self._reader(every(sequence, self.frame_step, phase))
+                                 for phase in range(1, self.frame_step) for sequence in footage]
         return WindowDataset(readers, self.seq_len, self.stride, self.skips)
 
     def train_dataloader(self) -> DataLoader:
