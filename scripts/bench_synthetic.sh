@@ -55,6 +55,9 @@ tum-probes() {
   done
   # The control and its change side by side, one thread each (as measured).
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_phases.yaml --runs-dir runs --jobs 2
+  # Width 1/4: its own stage 0, then three seeds, two at a time.
+  $DVO sweep conf/sweeps/evidence_flow_wide.yaml --runs-dir runs
+  $DVO sweep conf/sweeps/evidence_tum_probe_furnished_width.yaml --runs-dir runs --jobs 2
   [ -f runs/evidence_tum_pairs_test/results.json ] || $DVO test "${tum_stage1[@]}" --name evidence_tum_pairs_test \
     --runs_dir runs --wandb false --ckpt_path runs/evidence_tum_pairs-seed0/checkpoints/last.ckpt
   # The untrained network on the furnished 128x192 test set of the last probes.
@@ -66,6 +69,11 @@ tum-probes() {
     --config conf/experiments/evidence_tum_furnished.yaml --data.init_args.image_size "[128, 192]" \
     --data.init_args.sequences 164 --data.init_args.frame_step 6 --name evidence_tum_furnished128_5hz_untrained \
     --runs_dir runs --wandb false
+  # ... and at width 1/4 (the width probe's test).
+  [ -f runs/evidence_tum_furnished128_wide_untrained/results.json ] || $DVO test "${TUM[@]}" \
+    --config conf/experiments/evidence_tum_furnished.yaml --data.init_args.image_size "[128, 192]" \
+    --data.init_args.sequences 164 --model.init_args.network.init_args.width 0.25 \
+    --name evidence_tum_furnished128_wide_untrained --runs_dir runs --wandb false
 }
 
 # The TUM layout in furnished rooms at 128x192 (48 boxes a room, conf/experiments/evidence_tum_furnished.yaml):
@@ -74,6 +82,9 @@ tum-probes() {
 tum-furnished() {
   stage0
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_phases.yaml --runs-dir runs --jobs 2
+  # Width 1/4: its own stage 0, then three seeds, two at a time.
+  $DVO sweep conf/sweeps/evidence_flow_wide.yaml --runs-dir runs
+  $DVO sweep conf/sweeps/evidence_tum_probe_furnished_width.yaml --runs-dir runs --jobs 2
   [ -f runs/evidence_tum_furnished128_untrained/results.json ] || $DVO test "${TUM[@]}" \
     --config conf/experiments/evidence_tum_furnished.yaml --data.init_args.image_size "[128, 192]" \
     --data.init_args.sequences 164 --name evidence_tum_furnished128_untrained --runs_dir runs --wandb false
