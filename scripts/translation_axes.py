@@ -1,5 +1,6 @@
 """Which translation axes a trained network reads: per-axis correlation of its frame-to-frame translation with
-the truth's, and the speed correlation in thirds of the true rotation (docs/results.md, "TUM layout").
+the truth's, the speed correlation in thirds of the true rotation, and how much of each sideways / vertical
+translation error follows the turn that moves the image alike (docs/results.md, "TUM layout").
 
     .venv/bin/python scripts/translation_axes.py --ckpt runs/evidence_tum_pairs-seed0/checkpoints/last.ckpt \
         --dataset tum --root data/synthetic/tum-handheld-44x300-64x192-seed10-tl0 --frame-step 3 \
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dvo.core.poses import relative_poses, rotation_angle
+from dvo.core.poses import relative_poses, rotation_angle, rotation_vector
 from dvo.core.stats import pearson
 from dvo.data.datamodules import every
 from dvo.data.select import read
@@ -54,6 +55,13 @@ def main() -> None:
     for axis, label in enumerate("xyz"):
         print(f"t{label} (camera frame): corr {pearson(e[:, axis, 3], g[:, axis, 3]):.3f}, std true "
               f"{g[:, axis, 3].std():.4f} m, estimated {e[:, axis, 3].std():.4f} m")
+    # A sideways step tx moves the image as a turn about the vertical axis y does, a vertical step ty as one
+    # about x: where the network cannot tell them apart by parallax, its error follows the true turn.
+    turn = rotation_vector(g[:, :3, :3])
+    for axis, label, about in ((0, "x", 1), (1, "y", 0)):
+        error = e[:, axis, 3] - g[:, axis, 3]
+        print(f"t{label} error: corr with the true rotation about {'xyz'[about]} "
+              f"{pearson(error, turn[:, about]):.3f}, with the true t{label} {pearson(error, g[:, axis, 3]):.3f}")
 
 
 if __name__ == "__main__":
