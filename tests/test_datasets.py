@@ -20,7 +20,7 @@ from dvo.datasets import (
 )
 from dvo.errors import ConfigError
 from dvo.geometry import euler_to_rotmat, make_pose
-from dvo.trajectory import Trajectory
+from dvo.trajectory import Trajectory, read_kitti, read_tum
 
 # What the string branches decided before the registry: format, plane, main metric, k, synthetic prefix.
 EXPECTED = {
@@ -114,7 +114,7 @@ def test_choice_lists_come_from_the_registry() -> None:
 
 
 def test_training_plots_draw_each_sequence_on_its_dataset_plane(monkeypatch, tmp_path) -> None:
-    """The fix: `VOModule._plot_trajectories` drew TUM sequences on KITTI's x-z plane."""
+    """The fix: `VOModule._plot_trajectories` drew TUM sequences on KITTI's x-z plane; and the test trajectory files."""
     from dvo.lit import vo_module
     from dvo.model.network import AdaptiveMemoryVO
 
@@ -135,3 +135,11 @@ def test_training_plots_draw_each_sequence_on_its_dataset_plane(monkeypatch, tmp
     module._plot_trajectories("test")
     assert planes == {"street": "xz", "room": "xy"}
     assert (tmp_path / "plots" / "test-room.png").is_file()
+    # ... and the test trajectories are written in each dataset's format, TUM's with the frames' timestamps.
+    module._write_trajectories()
+    room = read_tum(tmp_path / "trajectories" / "tum" / "estimate" / "room.txt")
+    torch.testing.assert_close(room.poses, gt.poses)
+    torch.testing.assert_close(room.timestamps, gt.timestamps)
+    street = read_kitti(tmp_path / "trajectories" / "kitti" / "groundtruth" / "street.txt")
+    assert street.timestamps is None
+    torch.testing.assert_close(street.poses, gt.poses)

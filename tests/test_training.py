@@ -136,12 +136,23 @@ def test_print_config_shows_the_resolved_preset(tiny_fit_args, capsys):
     assert "dvo.model.network.AdaptiveMemoryVO" in out and "seq_len: 5" in out
 
 
-def test_test_subcommand_writes_test_metrics(tiny_fit_args):
+def test_test_subcommand_writes_test_metrics_and_the_trajectories_they_score(tiny_fit_args, tmp_path):
     assert main(["fit", *tiny_fit_args, "--name", "t"]) == 0
     assert main(["test", *tiny_fit_args, "--name", "t", "--ckpt_path", "last"]) == 0
-    results = json.loads((_runs(tiny_fit_args) / "t" / "results.json").read_text())
+    run = _runs(tiny_fit_args) / "t"
+    results = json.loads((run / "results.json").read_text())
     assert {"test/t_rel", "test/r_rel", "test/ate"} <= set(results["test"])
-    assert any(k.startswith("test/t_rel/") for k in results["test"])
+    sequences = sorted(k.split("/")[-1] for k in results["test"] if k.startswith("test/ate/"))
+    assert sequences and any(k.startswith("test/t_rel/") for k in results["test"])
+    # The written files are what the run scored: `dvo evaluate` on them gives the logged per-sequence ATE.
+    folder = run / "trajectories" / "kitti"
+    assert sorted(p.stem for p in (folder / "estimate").glob("*.txt")) == sequences
+    out = tmp_path / "evaluate.json"
+    assert main(["evaluate", "--gt-dir", str(folder / "groundtruth"), "--est-dir", str(folder / "estimate"),
+                 "--format", "kitti", "--json", str(out)]) == 0
+    scored = json.loads(out.read_text())["sequences"]
+    for name in sequences:
+        assert scored[name]["ate"] == pytest.approx(results["test"][f"test/ate/{name}"], rel=1e-4)
 
 
 @pytest.mark.parametrize(("key", "value"), [("batch_size", "0"), ("batch_size", "-1"), ("num_workers", "-1")])

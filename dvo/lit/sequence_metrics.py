@@ -42,7 +42,8 @@ class SequenceMetrics(nn.Module):
         self.rpe = RelativePoseError()
         self.ate = AbsoluteTrajectoryError(align=AlignMode.SE3)
         self.motion = MotionCorrelation()
-        self.trajectories: dict[str, tuple[torch.Tensor, torch.Tensor, str]] = {}  # sequence -> (est, gt, dataset)
+        # sequence -> (est, gt, timestamps, dataset)
+        self.trajectories: dict[str, tuple[torch.Tensor, torch.Tensor, torch.Tensor, str]] = {}
 
     def update(
         self, est: torch.Tensor, gt: torch.Tensor, timestamps: torch.Tensor, sequence: str, dataset: str
@@ -54,7 +55,7 @@ class SequenceMetrics(nn.Module):
         else:
             self.rpe.update(timestamps, est, timestamps, gt, sequence=sequence)
         self.ate.update(est, gt, sequence=sequence)
-        self.trajectories[sequence] = (est.cpu(), gt.cpu(), dataset)
+        self.trajectories[sequence] = (est.cpu(), gt.cpu(), timestamps.cpu(), dataset)
         self.motion.update(est, gt, sequence=sequence)
         diagnostics = motion_diagnostics(est, gt)
         if is_constant(diagnostics):

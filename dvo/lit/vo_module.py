@@ -29,6 +29,7 @@ from dvo.model.losses import LossKind, LossWeights, Penalty, standardized_loss, 
 from dvo.model.network import AdaptiveMemoryVO, VOOutput, choice
 from dvo.model.streaming import StreamingVO
 from dvo.plots import save, top_view
+from dvo.trajectory import Trajectory, file_format, write_trajectory
 
 if TYPE_CHECKING:
     from lightning.pytorch.utilities.types import OptimizerLRSchedulerConfig
@@ -36,6 +37,7 @@ if TYPE_CHECKING:
 # The paper's rotation weight k of L_local and L_global per dataset (Section 4.1).
 PAPER_ROTATION_WEIGHT = {name: p.rotation_weight for name, p in PROFILES.items()}  # KITTI 100, TUM 1
 PAPER_SEQ_LEN = 11  # frames per window in the paper's training and testing
+TRAJECTORY_DIR = "trajectories"  # the test trajectories in the run directory (`_write_trajectories`)
 _STEP_SEED_STRIDE = 1_000_003  # augmentation seed of a step: seed * stride + step
 
 
@@ -269,6 +271,8 @@ class VOModule(L.LightningModule):
         self._memory_usage.reset()
         self.log_dict({f"{split}/{k}": v for k, v in values.items()}, sync_dist=False)
         self._plot_trajectories(split)
+        if split == "test":
+            self._write_trajectories()
         self._metrics(split).reset()
 
     def _plot_trajectories(self, split: str) -> None:
@@ -277,13 +281,25 @@ class VOModule(L.LightningModule):
         if self._trainer is None or self.trainer.sanity_checking:
             return
         folder = Path(self.trainer.default_root_dir) / "plots"
-        for sequence, (est, gt, dataset) in self._metrics(split).trajectories.items():
+        for sequence, (est, gt, _, dataset) in self._metrics(split).trajectories.items():
             title = f"{split} {sequence}" + (f", step {self.global_step}" if split == "val" else "")
             figure = top_view(gt[:, :3, 3], est[:, :3, 3], profile(dataset).plane, title=title)
             path = save(figure, folder / f"{split}-{sequence}.png")
             for logger in self.loggers:
                 if isinstance(logger, WandbLogger):
                     logger.log_image(key=f"{split}/trajectory/{sequence}", images=[str(path)], step=self.global_step)
+
+    def _write_trajectories(self) -> None:
+        """This rank's test sequences as trajectory files in their dataset's format, the estimate and the ground
+        truth of the frames it read: `trajectories/<dataset>/{estimate,groundtruth}/<seq>.txt` in the run
+        directory, the folders `dvo evaluate --est-dir ... --gt-dir ...` scores (and the official tools read)."""
+        if self._trainer is None:
+            return
+        folder = Path(self.trainer.default_root_dir) / TRAJECTORY_DIR
+        for sequence, (est, gt, timestamps, dataset) in self._metrics("test").trajectories.items():
+            fmt = file_format("auto", dataset)
+            for kind, poses in (("estimate", est), ("groundtruth", gt)):
+                write_trajectory(folder / dataset / kind / f"{sequence}.txt", Trajectory(poses, timestamps), fmt)
 
     def on_validation_epoch_end(self) -> None:
         self._log_metrics("val")
