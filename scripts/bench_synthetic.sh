@@ -58,6 +58,8 @@ tum-probes() {
   # Width 1/4: its own stage 0, then three seeds, two at a time.
   $DVO sweep conf/sweeps/evidence_flow_wide.yaml --runs-dir runs
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_width.yaml --runs-dir runs --jobs 2
+  # The 6,000-step probe at two more seeds.
+  $DVO sweep conf/sweeps/evidence_tum_probe_furnished_long_seeds.yaml --runs-dir runs --jobs 2
   [ -f runs/evidence_tum_pairs_test/results.json ] || $DVO test "${tum_stage1[@]}" --name evidence_tum_pairs_test \
     --runs_dir runs --wandb false --ckpt_path runs/evidence_tum_pairs-seed0/checkpoints/last.ckpt
   # The untrained network on the furnished 128x192 test set of the last probes.
@@ -85,6 +87,8 @@ tum-furnished() {
   # Width 1/4: its own stage 0, then three seeds, two at a time.
   $DVO sweep conf/sweeps/evidence_flow_wide.yaml --runs-dir runs
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_width.yaml --runs-dir runs --jobs 2
+  # The 6,000-step probe at two more seeds.
+  $DVO sweep conf/sweeps/evidence_tum_probe_furnished_long_seeds.yaml --runs-dir runs --jobs 2
   [ -f runs/evidence_tum_furnished128_untrained/results.json ] || $DVO test "${TUM[@]}" \
     --config conf/experiments/evidence_tum_furnished.yaml --data.init_args.image_size "[128, 192]" \
     --data.init_args.sequences 164 --name evidence_tum_furnished128_untrained --runs_dir runs --wandb false
