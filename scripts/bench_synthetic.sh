@@ -42,6 +42,16 @@ tum() {
   $DVO sweep conf/sweeps/evidence_tum_ablation.yaml --runs-dir runs --jobs 2
 }
 
+# The untrained network (statistics fitted, weights at initialisation) on the furnished 128x192 test set, run
+# <name>, with the extra options given; skipped once it has results.
+furnished128_untrained() {  # furnished128_untrained <name> [options]
+  local name=$1
+  shift
+  [ -f "runs/$name/results.json" ] || $DVO test "${TUM[@]}" --config conf/experiments/evidence_tum_furnished.yaml \
+    --data.init_args.image_size "[128, 192]" --data.init_args.sequences 164 "$@" --name "$name" --runs_dir runs \
+    --wandb false
+}
+
 # The probes of why the TUM-layout stage 1 does not read the translation (docs/results.md, "TUM layout"): one
 # change each against evidence_tum_pairs; the stage-1 checkpoint itself tested on the ablation's test set.
 tum-probes() {
@@ -62,20 +72,11 @@ tum-probes() {
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_long_seeds.yaml --runs-dir runs --jobs 2
   [ -f runs/evidence_tum_pairs_test/results.json ] || $DVO test "${tum_stage1[@]}" --name evidence_tum_pairs_test \
     --runs_dir runs --wandb false --ckpt_path runs/evidence_tum_pairs-seed0/checkpoints/last.ckpt
-  # The untrained network on the furnished 128x192 test set of the last probes.
-  [ -f runs/evidence_tum_furnished128_untrained/results.json ] || $DVO test "${TUM[@]}" \
-    --config conf/experiments/evidence_tum_furnished.yaml --data.init_args.image_size "[128, 192]" \
-    --data.init_args.sequences 164 --name evidence_tum_furnished128_untrained --runs_dir runs --wandb false
-  # ... and read at 5 Hz (the rate probe's test).
-  [ -f runs/evidence_tum_furnished128_5hz_untrained/results.json ] || $DVO test "${TUM[@]}" \
-    --config conf/experiments/evidence_tum_furnished.yaml --data.init_args.image_size "[128, 192]" \
-    --data.init_args.sequences 164 --data.init_args.frame_step 6 --name evidence_tum_furnished128_5hz_untrained \
-    --runs_dir runs --wandb false
-  # ... and at width 1/4 (the width probe's test).
-  [ -f runs/evidence_tum_furnished128_wide_untrained/results.json ] || $DVO test "${TUM[@]}" \
-    --config conf/experiments/evidence_tum_furnished.yaml --data.init_args.image_size "[128, 192]" \
-    --data.init_args.sequences 164 --model.init_args.network.init_args.width 0.25 \
-    --name evidence_tum_furnished128_wide_untrained --runs_dir runs --wandb false
+  # The untrained network on the furnished 128x192 test set of the last probes, also read at 5 Hz (the rate
+  # probe's test) and at width 1/4 (the width probe's).
+  furnished128_untrained evidence_tum_furnished128_untrained
+  furnished128_untrained evidence_tum_furnished128_5hz_untrained --data.init_args.frame_step 6
+  furnished128_untrained evidence_tum_furnished128_wide_untrained --model.init_args.network.init_args.width 0.25
 }
 
 # The TUM layout in furnished rooms at 128x192 (48 boxes a room, conf/experiments/evidence_tum_furnished.yaml):
@@ -84,14 +85,7 @@ tum-probes() {
 tum-furnished() {
   stage0
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_phases.yaml --runs-dir runs --jobs 2
-  # Width 1/4: its own stage 0, then three seeds, two at a time.
-  $DVO sweep conf/sweeps/evidence_flow_wide.yaml --runs-dir runs
-  $DVO sweep conf/sweeps/evidence_tum_probe_furnished_width.yaml --runs-dir runs --jobs 2
-  # The 6,000-step probe at two more seeds.
-  $DVO sweep conf/sweeps/evidence_tum_probe_furnished_long_seeds.yaml --runs-dir runs --jobs 2
-  [ -f runs/evidence_tum_furnished128_untrained/results.json ] || $DVO test "${TUM[@]}" \
-    --config conf/experiments/evidence_tum_furnished.yaml --data.init_args.image_size "[128, 192]" \
-    --data.init_args.sequences 164 --name evidence_tum_furnished128_untrained --runs_dir runs --wandb false
+  furnished128_untrained evidence_tum_furnished128_untrained
   $DVO sweep conf/sweeps/evidence_tum_furnished_ablation.yaml --runs-dir runs --jobs 2
 }
 
