@@ -293,8 +293,6 @@ class VOModule(L.LightningModule):
         """This rank's test sequences as trajectory files in their dataset's format, the estimate and the ground
         truth of the frames it read: `trajectories/<dataset>/{estimate,groundtruth}/<seq>.txt` in the run
         directory, the folders `dvo evaluate --est-dir ... --gt-dir ...` scores (and the official tools read)."""
-        if self._trainer is None:
-            return
         folder = Path(self.trainer.default_root_dir) / TRAJECTORY_DIR
         for sequence, (est, gt, timestamps, dataset) in self._metrics("test").trajectories.items():
             fmt = file_format("auto", dataset)
