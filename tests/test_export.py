@@ -25,7 +25,7 @@ from dvo.trajectory import read_kitti
 
 H, W, T = 64, 192, 5
 NETWORK = {"mode": "full", "width": 1 / 16, "batch_norm": True, "head_norm": "batch", "refining_output": "residual",
-           "memory_size": 3, "theta_rot": 0.03, "theta_trans": 2.5}
+           "memory_size": 3, "theta_rot": 0.03, "theta_trans": 2.5, "head_grid": [2, 3]}
 FORMATS = {"torch-export": ".pt2", "onnx": ".onnx"}
 TOLERANCE = 1e-5  # absolute, metres and rotation-matrix entries
 FLOAT32_DRIFT = 1e-6  # relative: float32 rounding of poses composed over a trajectory tens of metres long

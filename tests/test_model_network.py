@@ -9,6 +9,7 @@ from dvo.lit.vo_module import VOModule
 from dvo.model import AdaptiveMemoryVO, Mode
 from dvo.model import network as network_module
 from dvo.model import refining as refining_module
+from dvo.model.tracking import SE3Head
 
 TINY = 1 / 16
 
@@ -108,11 +109,37 @@ def test_memory_motion_pred_ignores_given_motion() -> None:
 
 
 @pytest.mark.parametrize(
-    "kwargs", [{"mode": "bogus"}, {"memory_rule": "xor"}, {"memory_motion": "x"}, {"width": 0}, {"beta_norm": "x"}]
+    "kwargs", [{"mode": "bogus"}, {"memory_rule": "xor"}, {"memory_motion": "x"}, {"width": 0}, {"beta_norm": "x"},
+               {"head_grid": [2]}, {"head_grid": [0, 3]}]
 )
 def test_bad_options(kwargs: dict) -> None:
     with pytest.raises(ConfigError):
         AdaptiveMemoryVO(**kwargs)
+
+
+@pytest.mark.parametrize("head_grid", [None, [2, 3]])
+def test_se3_head_sees_where_a_feature_is_only_with_a_grid(head_grid: list[int] | None) -> None:
+    """The same feature at two interior places of the map: global pooling gives one pose, a grid two."""
+    torch.manual_seed(0)
+    head = SE3Head(4, 8, "none", None if head_grid is None else tuple(head_grid)).eval()
+    left, right = torch.zeros(2, 1, 4, 8, 12)
+    left[..., 3, 3], right[..., 3, 8] = 1.0, 1.0
+    moved = (head(left) - head(right)).abs().max() / head(left).abs().max()
+    if head_grid is None:
+        assert moved < 1e-5
+    else:
+        assert moved > 0.05
+
+
+def test_head_grid_works_at_any_image_size_and_is_the_flattened_map_at_its_size() -> None:
+    torch.manual_seed(0)
+    model = AdaptiveMemoryVO(mode="full", width=TINY, memory_size=3, batch_norm=True, head_norm="batch",
+                             head_grid=[2, 3]).eval()
+    for H, W in ((64, 64), (128, 192), (256, 384)):
+        assert model(torch.rand(1, 3, 3, H, W)).abs_vec.shape == (1, 2, 6)
+    head, O = model.tracking.se3, torch.rand(2, model.encoder.out_channels, 2, 3)
+    flat = head.batch_norm(head.conv(O).flatten(1))
+    torch.testing.assert_close(head(O), head.fc(flat))
 
 
 def test_rejects_single_frame() -> None:

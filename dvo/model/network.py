@@ -118,6 +118,8 @@ class AdaptiveMemoryVO(nn.Module):
         learn_temperature: learn tau (from `attention_temperature`), see `dvo.model.refining.AttentionTemperature`.
         head_norm: "none" | "layer" | "batch", the normalisation of the SE(3) heads' pooled features, see
             `dvo.model.tracking.HeadNorm`.
+        head_grid: [gh, gw], the SE(3) heads pool into gh x gw cells and see where each feature is; None
+            (default) pools globally, see `dvo.model.tracking.SE3Head`.
         encoder_weights: FlowNetS checkpoint loaded into the encoder (`load_flownet_weights`), or None.
 
     The heads predict standardised pose vectors; `stats` (`dvo.model.standardize.PoseStats`, buffers saved
@@ -137,6 +139,7 @@ class AdaptiveMemoryVO(nn.Module):
         beta_norm: str = "softmax",
         first_guidance: str = "tracking",
         head_norm: str = "none",
+        head_grid: list[int] | None = None,
         refining_output: str = "absolute",
         attention_temperature: float = 1.0,
         learn_temperature: bool = False,
@@ -158,8 +161,11 @@ class AdaptiveMemoryVO(nn.Module):
             load_flownet_weights(self.encoder, encoder_weights)
         C, head = self.encoder.out_channels, scaled(HEAD_CHANNELS, width)
         head_norm = choice(HeadNorm, head_norm, "head_norm")
+        if head_grid is not None and (len(head_grid) != 2 or min(head_grid) < 1):
+            raise ConfigError(f"head_grid must be [gh, gw] with both >= 1, got {head_grid}")
+        grid = None if head_grid is None else (int(head_grid[0]), int(head_grid[1]))
         self.stats = PoseStats()
-        self.tracking = Tracking(C, head, head_norm)
+        self.tracking = Tracking(C, head, head_norm, grid)
         if self.mode is not Mode.TRACKING:
             self.refining = Refining(
                 C,
@@ -169,6 +175,7 @@ class AdaptiveMemoryVO(nn.Module):
                 beta_norm=choice(BetaNorm, beta_norm, "beta_norm"),
                 first_guidance=choice(FirstGuidance, first_guidance, "first_guidance"),
                 head_norm=head_norm,
+                head_grid=grid,
                 batch_norm=batch_norm,
                 temperature=attention_temperature,
                 learn_temperature=learn_temperature,

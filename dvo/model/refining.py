@@ -150,6 +150,7 @@ class Refining(nn.Module):
         beta_norm: see `BetaNorm`.
         first_guidance: see `FirstGuidance`.
         head_norm: see `dvo.model.tracking.HeadNorm`.
+        head_grid: pooling cells of the SE(3) head, see `dvo.model.tracking.SE3Head`.
         batch_norm: batch normalisation in the two fusion convs (the network's `batch_norm`).
         temperature: tau of the temporal attention (1 = the paper's); learn_temperature: learn it.
     """
@@ -163,6 +164,7 @@ class Refining(nn.Module):
         beta_norm: BetaNorm | str = BetaNorm.SOFTMAX,
         first_guidance: FirstGuidance | str = FirstGuidance.TRACKING,
         head_norm: HeadNorm | str = HeadNorm.NONE,
+        head_grid: tuple[int, int] | None = None,
         batch_norm: bool = False,
         temperature: float = 1.0,
         learn_temperature: bool = False,
@@ -174,7 +176,7 @@ class Refining(nn.Module):
         self.fuse = nn.Sequential(conv(2 * channels, channels, batch_norm=batch_norm),
                                   conv(channels, channels, batch_norm=batch_norm))
         self.U_A = ConvLSTMCell(channels, channels)
-        self.se3 = SE3Head(channels, head_channels, head_norm)
+        self.se3 = SE3Head(channels, head_channels, head_norm, head_grid)
         init_msra(self.fuse)
 
     def forward(

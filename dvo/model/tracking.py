@@ -35,32 +35,47 @@ class HeadNorm(str, Enum):
 class SE3Head(nn.Module):
     """The SE(3) layer: O (B, C, h, w) -> standardised pose vector (B, 6) = (translation, axis-angle).
 
-    conv3x3 + LeakyReLU, global average pooling (any image size), [layer normalisation], linear. The
-    network maps the vector to metres and radians (`PoseStats`), and the pose matrix is
-    `geometry.pose_from_vec` of that, the exponential map of SO(3) on the rotation part.
+    conv3x3 + LeakyReLU, pooling, [normalisation], linear. The network maps the vector to metres and
+    radians (`PoseStats`), and the pose matrix is `geometry.pose_from_vec` of that, the exponential map
+    of SO(3) on the rotation part.
+
+    Pooling: `grid` None averages over the whole map (global average pooling), so the linear layer sees
+    what features are present and not where; a grid (gh, gw) averages into gh x gw cells (adaptive
+    average pooling) and flattens them, so the linear layer also sees where each feature is (the left
+    half's flow against the right half's: expansion, parallax). Both work at any image size, as the paper
+    asks of its network ("no requirement of compressing features into vectors"); at a map of exactly
+    gh x gw the grid is the flattened map.
 
     Args:
         in_channels: C.
         hidden_channels: channels of the conv.
         norm: see `HeadNorm`.
+        grid: (gh, gw) cells of the pooling, or None for global average pooling.
     """
 
-    def __init__(self, in_channels: int, hidden_channels: int, norm: HeadNorm | str = HeadNorm.NONE) -> None:
+    def __init__(self, in_channels: int, hidden_channels: int, norm: HeadNorm | str = HeadNorm.NONE,
+                 grid: tuple[int, int] | None = None) -> None:
         super().__init__()
         self.norm = HeadNorm(norm)
+        self.grid = None if grid is None else (int(grid[0]), int(grid[1]))
+        features = hidden_channels * (1 if self.grid is None else self.grid[0] * self.grid[1])
         if self.norm is HeadNorm.BATCH:
-            self.batch_norm = nn.BatchNorm1d(hidden_channels, affine=False)
+            self.batch_norm = nn.BatchNorm1d(features, affine=False)
         self.conv = nn.Sequential(
             nn.Conv2d(in_channels, hidden_channels, 3, padding=1), nn.LeakyReLU(LEAKY_SLOPE, inplace=True)
         )
-        self.fc = nn.Linear(hidden_channels, POSE_DIM)
+        self.fc = nn.Linear(features, POSE_DIM)
         init_msra(self)
         with torch.no_grad():
             self.fc.weight.mul_(POSE_OUTPUT_GAIN)
 
     def forward(self, O: torch.Tensor) -> torch.Tensor:
         """(B, C, h, w) -> (B, 6)."""
-        pooled = self.conv(O).mean(dim=(2, 3))
+        hidden = self.conv(O)
+        if self.grid is None:
+            pooled = hidden.mean(dim=(2, 3))
+        else:
+            pooled = F.adaptive_avg_pool2d(hidden, self.grid).flatten(1)
         if self.norm is HeadNorm.LAYER:
             pooled = F.layer_norm(pooled, pooled.shape[-1:])
         elif self.norm is HeadNorm.BATCH:
@@ -76,12 +91,14 @@ class Tracking(nn.Module):
             channel j of its guidance with channel j of X_t and of the memory, so all three share C).
         head_channels: hidden channels of the SE(3) head.
         head_norm: see `HeadNorm`.
+        head_grid: pooling cells of the SE(3) head, see `SE3Head`.
     """
 
-    def __init__(self, channels: int, head_channels: int, head_norm: HeadNorm | str = HeadNorm.NONE) -> None:
+    def __init__(self, channels: int, head_channels: int, head_norm: HeadNorm | str = HeadNorm.NONE,
+                 head_grid: tuple[int, int] | None = None) -> None:
         super().__init__()
         self.U = ConvLSTMCell(channels, channels)
-        self.se3 = SE3Head(channels, head_channels, head_norm)
+        self.se3 = SE3Head(channels, head_channels, head_norm, head_grid)
 
     def forward(self, X: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Run over a window.
