@@ -72,10 +72,7 @@ class SE3Head(nn.Module):
     def forward(self, O: torch.Tensor) -> torch.Tensor:
         """(B, C, h, w) -> (B, 6)."""
         hidden = self.conv(O)
-        if self.grid is None:
-            pooled = hidden.mean(dim=(2, 3))
-        else:
-            pooled = F.adaptive_avg_pool2d(hidden, self.grid).flatten(1)
+        pooled = hidden.mean(dim=(2, 3)) if self.grid is None else F.adaptive_avg_pool2d(hidden, self.grid).flatten(1)
         if self.norm is HeadNorm.LAYER:
             pooled = F.layer_norm(pooled, pooled.shape[-1:])
         elif self.norm is HeadNorm.BATCH:
