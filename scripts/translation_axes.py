@@ -8,6 +8,10 @@ translation error follows the turn that moves the image alike (docs/results.md, 
 
 Frames are read at every `--frame-step`-th frame, as the run trained (`data.init_args.frame_step`), at the
 run's training size, and predicted with windows of `--seq-len` (default 2: Tracking's frame pairs).
+
+`--baseline` instead of `--ckpt` scores `dvo baseline` (FAST + essential matrix, each step's length from the
+truth) on the same frames at `--size` (default: native), over the steps it measured: its directions say how
+much of the translation's direction two frames of that size show a classic method.
 """
 
 from __future__ import annotations
@@ -18,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from dvo.baseline import Status, run_baseline
+from dvo.cli.arguments import parse_size
 from dvo.core.poses import relative_poses, rotation_angle, rotation_vector
 from dvo.core.stats import pearson
 from dvo.data.datamodules import every
@@ -28,22 +34,31 @@ from dvo.inference import load_module, predict_reader, run_config, trained_size
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--ckpt", type=Path, required=True)
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--ckpt", type=Path)
+    source.add_argument("--baseline", action="store_true", help="score `dvo baseline` instead of a network")
+    parser.add_argument("--size", type=parse_size, help="HxW the baseline tracks at (default: native)")
     parser.add_argument("--dataset", required=True)
     parser.add_argument("--root", type=Path, required=True)
     parser.add_argument("--sequences", nargs="+", required=True)
     parser.add_argument("--frame-step", type=int, default=1)
     parser.add_argument("--seq-len", type=int, default=2)
     args = parser.parse_args()
-    module = load_module(args.ckpt)
-    size = trained_size(run_config(args.ckpt))
+    module = None if args.baseline else load_module(args.ckpt)
     est, gt = [], []
     for name in args.sequences:
         sequence = every(read(args.dataset, args.root, name, "image_2"), args.frame_step)
-        prediction = predict_reader(module, SequenceReader(sequence, size), seq_len=args.seq_len)
-        est.append(relative_poses(prediction.trajectory.poses.numpy()))
-        gt.append(relative_poses(sequence.poses))
+        if module is None:
+            result = run_baseline(sequence, args.size)
+            measured = np.array([status is Status.OK for status in result.status[1:]])
+            est.append(relative_poses(result.poses)[measured])
+            gt.append(relative_poses(sequence.poses)[measured])
+        else:
+            reader = SequenceReader(sequence, trained_size(run_config(args.ckpt)))
+            est.append(relative_poses(predict_reader(module, reader, seq_len=args.seq_len).trajectory.poses.numpy()))
+            gt.append(relative_poses(sequence.poses))
     e, g = np.concatenate(est), np.concatenate(gt)
+    print(f"{len(e)} steps")
     speed_e, speed_g = np.linalg.norm(e[:, :3, 3], axis=1), np.linalg.norm(g[:, :3, 3], axis=1)
     rotation = rotation_angle(g[:, :3, :3])
     edges = np.quantile(rotation, [0, 1 / 3, 2 / 3, 1])
@@ -55,6 +70,12 @@ def main() -> None:
     for axis, label in enumerate("xyz"):
         print(f"t{label} (camera frame): corr {pearson(e[:, axis, 3], g[:, axis, 3]):.3f}, std true "
               f"{g[:, axis, 3].std():.4f} m, estimated {e[:, axis, 3].std():.4f} m")
+    # The direction alone (unit vectors), which the baseline measures and takes no length for.
+    unit_e = e[:, :3, 3] / np.maximum(speed_e, 1e-12)[:, None]
+    unit_g = g[:, :3, 3] / np.maximum(speed_g, 1e-12)[:, None]
+    angle = np.degrees(np.arccos(np.clip((unit_e * unit_g).sum(1), -1.0, 1.0)))
+    axes = ", ".join(f"t{label} {pearson(unit_e[:, axis], unit_g[:, axis]):.3f}" for axis, label in enumerate("xyz"))
+    print(f"direction: median angle error {np.median(angle):.1f} deg; unit-vector corr {axes}")
     # A sideways step tx moves the image as a turn about the vertical axis y does, a vertical step ty as one
     # about x: where the network cannot tell them apart by parallax, its error follows the true turn.
     turn = rotation_vector(g[:, :3, :3])
