@@ -1,5 +1,6 @@
 """Data loading: KITTI loader frames/s on the real sequence 06 sample, cold (PNG decode + resize) and from
-the frame cache, with 0 and 2 DataLoader workers; the cache speed-up; `dvo synth` time of the demo set."""
+the frame cache, with 0 and 2 DataLoader workers; the cache speed-up; `dvo synth` time of the demo set; the
+renderer's ms/frame in a furnished room against testing every box on every ray."""
 
 from __future__ import annotations
 
@@ -7,14 +8,16 @@ import tempfile
 import time
 from pathlib import Path
 
+import torch
 from torch.utils.data import DataLoader
 
 from benchmarks.common import Result, median_time
 from dvo.data import kitti
 from dvo.data.cache import FrameCache
 from dvo.data.sequence import SequenceReader
-from dvo.data.synthetic import generate
+from dvo.data.synthetic import generate, make_sequence, render
 from dvo.data.windows import WindowDataset
+from tests.reference import nearest_boxes
 
 KITTI_ROOT = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "kitti" / "dataset"
 SIZES = ((384, 1280), (192, 640))
@@ -22,6 +25,8 @@ WORKERS = (0, 2)
 SEQ_LEN = 5  # windows laid end to end (stride = SEQ_LEN), so each frame is read once per pass
 DEMO = {"layout": "kitti", "sequences": 3, "frames": 300, "size": (64, 192), "seed": 0, "motion": "car"}
 REPEATS = 3
+RENDER_SIZES = ((128, 192), (256, 384))
+RENDER_FRAMES = 5  # frames of one furnished room's path, each timed
 
 
 def _frames_per_second(reader: SequenceReader, workers: int) -> float:
@@ -66,6 +71,24 @@ def _synth_result() -> Result:
                   f"{DEMO['sequences']} x {DEMO['frames']} frames at {W}x{H}, car, KITTI layout; target < 60 s")
 
 
+def _seconds_per_frame(cast, sequence) -> float:
+    """Median time of `cast(scene, T_w_c, K, size)` over `RENDER_FRAMES` poses of the sequence's path, per frame."""
+    K, poses = torch.from_numpy(sequence.intrinsics), torch.from_numpy(sequence.poses[::3])
+    return median_time(lambda: [cast(sequence.scene, T, K, sequence.size) for T in poses], repeats=REPEATS) / len(poses)
+
+
+def _render_results() -> list[Result]:
+    results = []
+    for H, W in RENDER_SIZES:
+        sequence = make_sequence(3 * RENDER_FRAMES, (H, W), "handheld", 11000, room_objects=48)
+        culled, brute = _seconds_per_frame(render, sequence), _seconds_per_frame(nearest_boxes, sequence)
+        note = f"furnished room (48 boxes), {RENDER_FRAMES} frames of its path, one thread"
+        results += [Result("data", f"render room {W}x{H}", 1000 * culled, "ms/frame", note),
+                    Result("data", f"render room {W}x{H} vs every box on every ray", brute / culled, "ratio",
+                           note + "; the brute force finds the nearest hits only, without shading")]
+    return results
+
+
 def run() -> list[Result]:
     results = _loader_results() if KITTI_ROOT.is_dir() else []
-    return [*results, _synth_result()]
+    return [*results, _synth_result(), *_render_results()]

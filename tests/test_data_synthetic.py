@@ -21,6 +21,7 @@ from dvo.data.synthetic import (
     write_kitti_sequence,
 )
 from dvo.errors import ConfigError
+from tests.reference import nearest_boxes
 
 SIZE = (60, 96)
 RED = (1.0, 0.0, 0.0)
@@ -67,6 +68,20 @@ def test_depth_matches_the_hit_point():
     assert out.box[v, u] == 0
     ray = torch.linalg.inv(K) @ torch.tensor([u, v, 1.0], dtype=torch.float64)
     assert out.depth[v, u].item() == pytest.approx(1.65 / ray[1].item(), rel=1e-5)
+
+
+@pytest.mark.parametrize(("motion", "room_objects", "size"), [("handheld", 48, (48, 72)), ("handheld", 14, (40, 60)),
+                                                           ("car", None, (32, 96))])
+def test_culled_ray_casting_finds_the_brute_force_nearest_hits(motion, room_objects, size):
+    """`render` tests each box on the pixels its projection covers only; every pixel still sees the box, and the
+    depth, that testing every box on every ray finds (furniture at the camera included: a path through the room)."""
+    sequence = make_sequence(60, size, motion, 7, room_objects=room_objects)
+    K = torch.from_numpy(sequence.intrinsics)
+    for T in sequence.poses[::6]:
+        out = render(sequence.scene, torch.from_numpy(T), K, size)
+        box, depth = nearest_boxes(sequence.scene, torch.from_numpy(T), K, size)
+        assert torch.equal(out.box, box)
+        torch.testing.assert_close(out.depth, depth, rtol=1e-5, atol=1e-6)
 
 
 def test_deterministic_and_textureless_stretch():

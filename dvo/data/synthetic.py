@@ -170,9 +170,61 @@ def _visible(scene: Scene, origin: torch.Tensor, forward: torch.Tensor) -> torch
     return torch.nonzero((near & ahead) | scene.inside).squeeze(-1)
 
 
+CORNER_SIGNS = torch.tensor(list(itertools.product((-1.0, 1.0), repeat=3)))  # (8, 3)
+CULL_MARGIN = 1  # px added around a box's projected corners
+CULL_MIN_Z = 1e-3  # m; a box with a corner nearer the camera plane is tested on every pixel
+
+
+def _candidate_pixels(corners_c: torch.Tensor, K: torch.Tensor, size: tuple[int, int]) -> torch.Tensor | None:
+    """Flat indices of the pixels whose rays may hit a box, from its corners in the camera frame (8, 3).
+
+    A convex box wholly in front of the camera projects inside the convex hull of its corners, so only
+    the pixel centres of their bounding rectangle (plus `CULL_MARGIN`) can see it: None means every
+    pixel (a corner at or behind the camera plane), an empty tensor none (the box is out of view).
+    """
+    H, W = size
+    z = corners_c[:, 2]
+    if bool((z < CULL_MIN_Z).any()):
+        return None
+    u = K[0, 0] * corners_c[:, 0] / z + K[0, 2]
+    v = K[1, 1] * corners_c[:, 1] / z + K[1, 2]
+    u0, u1 = max(math.floor(u.min()) - CULL_MARGIN, 0), min(math.ceil(u.max()) + CULL_MARGIN, W - 1)
+    v0, v1 = max(math.floor(v.min()) - CULL_MARGIN, 0), min(math.ceil(v.max()) + CULL_MARGIN, H - 1)
+    if u0 > u1 or v0 > v1:
+        return torch.empty(0, dtype=torch.long)
+    rows, cols = torch.arange(v0, v1 + 1), torch.arange(u0, u1 + 1)
+    return (rows[:, None] * W + cols[None, :]).reshape(-1)
+
+
+def _local_directions(R_b: torch.Tensor, dirs: torch.Tensor) -> torch.Tensor:
+    """World ray directions (P, 3) in the frame of a box rotated by R_b, (3, 3) or one per ray (P, 3, 3),
+    with no component exactly 0 (the slab test divides by them)."""
+    d = dirs @ R_b if R_b.dim() == 2 else (R_b * dirs[:, :, None]).sum(1)
+    return torch.where(d.abs() < 1e-12, torch.full_like(d, 1e-12), d)
+
+
+def _intersect(o_l: torch.Tensor, d_l: torch.Tensor, half: torch.Tensor,
+               inside: bool) -> tuple[torch.Tensor, torch.Tensor]:
+    """Slab test of rays `o_l + t d_l` (origin (3,), directions (P, 3) in the box frame) against a box of
+    half extents `half` (3,): the distance t of the surface seen (inf where missed; the far wall from
+    inside a room) and the axis of the face hit, (P,) each."""
+    t1, t2 = (-half - o_l) / d_l, (half - o_l) / d_l
+    t_near, axis_near = torch.minimum(t1, t2).max(dim=-1)
+    t_far, axis_far = torch.maximum(t1, t2).min(dim=-1)
+    t_hit, axis = (t_far, axis_far) if inside else (t_near, axis_near)
+    valid = (t_near <= t_far) & (t_hit > SURFACE_EPS)
+    if inside:
+        valid &= t_near <= SURFACE_EPS
+    return torch.where(valid, t_hit, torch.full_like(t_hit, math.inf)), axis
+
+
 def render(scene: Scene, T_w_c: torch.Tensor, K: torch.Tensor, size: tuple[int, int],
            textured: bool = True) -> Render:
     """Ray-cast one frame.
+
+    Each box is tested only on the pixels its projection can cover (`_candidate_pixels`): a furnished
+    room at 256x384 renders several times faster than testing every box on every pixel, with the same
+    nearest hits (tests/test_data_synthetic.py checks them against that brute force).
 
     Args:
         scene: the boxes.
@@ -186,33 +238,41 @@ def render(scene: Scene, T_w_c: torch.Tensor, K: torch.Tensor, size: tuple[int, 
     """
     H, W = size
     T = T_w_c.to(torch.float32)
+    K = K.to(torch.float32)
     R_w_c, origin = T[:3, :3], T[:3, 3]
-    rays_c = pixel_rays(K.to(torch.float32), size)
+    rays_c = pixel_rays(K, size)
     z_per_length = 1 / rays_c.norm(dim=-1)
     dirs = (rays_c * z_per_length[:, None]) @ R_w_c.T  # (P, 3) unit
     boxes = _visible(scene, origin, R_w_c[:, 2])
     R_b = scene.rotations()[boxes]  # (k, 3, 3)
     o_l = torch.einsum("kji,kj->ki", R_b, origin - scene.centers[boxes])  # (k, 3)
-    d_l = torch.einsum("kji,pj->kpi", R_b, dirs)  # (k, P, 3)
-    d_l = torch.where(d_l.abs() < 1e-12, torch.full_like(d_l, 1e-12), d_l)
-    half = scene.half_sizes[boxes][:, None, :]
-    t1 = (-half - o_l[:, None, :]) / d_l
-    t2 = (half - o_l[:, None, :]) / d_l
-    t_near, axis_near = torch.minimum(t1, t2).max(dim=-1)
-    t_far, axis_far = torch.maximum(t1, t2).min(dim=-1)
-    inside = scene.inside[boxes][:, None]
-    t_hit = torch.where(inside, t_far, t_near)
-    valid = (t_near <= t_far) & (t_hit > SURFACE_EPS) & (~inside | (t_near <= SURFACE_EPS))
-    t_hit = torch.where(valid, t_hit, torch.full_like(t_hit, math.inf))
-    t_best, slot = t_hit.min(dim=0)  # (P,)
+    halves, inside = scene.half_sizes[boxes], scene.inside[boxes]
+    corners_w = (halves[:, None] * CORNER_SIGNS) @ R_b.transpose(1, 2) + scene.centers[boxes][:, None]  # (k, 8, 3)
+    corners_c = (corners_w - origin) @ R_w_c
+    t_best = torch.full((H * W,), math.inf)
+    slot = torch.zeros(H * W, dtype=torch.long)
+    axis = torch.zeros(H * W, dtype=torch.long)
+    for k in range(len(boxes)):
+        pixels = None if inside[k] else _candidate_pixels(corners_c[k], K, size)
+        if pixels is not None and not len(pixels):
+            continue
+        rays = dirs if pixels is None else dirs[pixels]
+        t, face_axis = _intersect(o_l[k], _local_directions(R_b[k], rays), halves[k], bool(inside[k]))
+        if pixels is None:
+            nearer = t < t_best
+            t_best, axis = torch.where(nearer, t, t_best), torch.where(nearer, face_axis, axis)
+            slot = slot.masked_fill(nearer, k)
+        else:
+            nearer = t < t_best[pixels]
+            chosen = pixels[nearer]
+            t_best[chosen], slot[chosen], axis[chosen] = t[nearer], k, face_axis[nearer]
     hit = torch.isfinite(t_best)
-    pixel = torch.arange(H * W)
-    axis = torch.where(inside[slot, 0], axis_far[slot, pixel], axis_near[slot, pixel])
 
     t_safe = torch.where(hit, t_best, torch.zeros_like(t_best))
-    local = o_l[slot] + t_safe[:, None] * d_l[slot, pixel]
+    d_hit = _local_directions(R_b[slot], dirs)
+    local = o_l[slot] + t_safe[:, None] * d_hit
     normal_sign = torch.sign(local.gather(1, axis[:, None]))[:, 0]
-    normal_sign = torch.where(inside[slot, 0], -normal_sign, normal_sign)
+    normal_sign = torch.where(inside[slot], -normal_sign, normal_sign)
     normal_l = torch.nn.functional.one_hot(axis, 3).to(torch.float32) * normal_sign[:, None]
     normal_w = torch.einsum("pij,pj->pi", R_b[slot], normal_l)
     light = torch.tensor(LIGHT_DIRECTION)
