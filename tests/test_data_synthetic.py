@@ -176,6 +176,40 @@ def test_rooms_take_more_furniture_on_the_same_camera_path(tmp_path) -> None:
     assert flows == ["flow-handheld-1000-64x192-seed100-gap1", "flow-handheld-1000-64x192-seed100-gap1-obj40"]
 
 
+def test_render_step_writes_the_frames_a_frame_step_reads(tmp_path) -> None:
+    """`render_step` k writes frames 0, k, 2k, ... of the same rooms and paths: read back, they are what
+    `frame_step` k reads from the full footage (files, stamps, poses); the datamodule names its folder."""
+    import json
+
+    from dvo.data import synthetic
+    from dvo.data.datamodules import SyntheticDataModule, every
+
+    synthetic.generate(tmp_path / "full", "tum", 1, 10, (16, 24), 5, "handheld", workers=1, room_objects=6)
+    synthetic.generate(tmp_path / "every3", "tum", 1, 10, (16, 24), 5, "handheld", workers=1, room_objects=6,
+                       render_step=3)
+    full, stepped = (tum.read_sequence(tmp_path / name / "rgbd_dataset_synth_00", "error")
+                     for name in ("full", "every3"))
+    read = every(full, 3)
+    assert len(stepped) == len(read) == 4
+    np.testing.assert_array_equal(stepped.timestamps, read.timestamps)
+    np.testing.assert_allclose(stepped.poses, read.poses, atol=1e-9)
+    assert [f.read_bytes() for f in stepped.frames] == [f.read_bytes() for f in read.frames]
+    with pytest.raises(ConfigError, match="render_step"):
+        make_sequence(4, (8, 16), "handheld", 7, render_step=0)
+    module = SyntheticDataModule(str(tmp_path), "tum", "handheld", room_objects=48, render_step=3, test_count=2)
+    assert {prefix: folder.name for prefix, folder in module.folders.items()} == {
+        "": "tum-handheld-4x300-64x192-seed0-tl0-obj48-every3",
+        "test-": "tum-handheld-2x300-64x192-seed1-tl0-obj48-every3"}
+    # an interrupted render of a version that recorded no render_step resumes as render_step 1
+    record = tmp_path / "old" / synthetic.RENDERED_DIR / synthetic.SETTINGS_FILE
+    record.parent.mkdir(parents=True)
+    settings = {"layout": "tum", "sequences": 1, "frames": 10, "size": [16, 24], "seed": 5, "motion": "handheld",
+                "textureless_fraction": 0.0, "room_objects": 6}
+    record.write_text(json.dumps(settings))
+    synthetic.generate(tmp_path / "old", "tum", 1, 10, (16, 24), 5, "handheld", workers=1, room_objects=6, resume=True)
+    assert len(tum.read_sequence(tmp_path / "old" / "rgbd_dataset_synth_00", "error")) == 10
+
+
 def test_an_interrupted_generate_resumes_to_the_same_files(tmp_path, monkeypatch) -> None:
     """Stopped in its third sequence, `generate(resume=True)` keeps the two finished ones and renders the rest:
     the files equal an uninterrupted run's, and no marks are left."""

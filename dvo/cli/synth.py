@@ -37,6 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="furniture boxes of each hand-held room (default 14), sequences and flow pairs")
     parser.add_argument("--textureless-fraction", type=fraction, default=0.0,
                         help="share of each sequence (one stretch) rendered in flat colours")
+    parser.add_argument("--render-step", type=positive_int, default=1,
+                        help="write every k-th of the --frames only (what --frame-step k reads), at 1/k the time")
     flow = parser.add_argument_group("flow pairs (FlyingChairs layout)")
     flow.add_argument("--flow", action="store_true", help="write image pairs with their exact optical flow")
     flow.add_argument("--pairs", type=positive_int, default=DEFAULT_PAIRS, help="number of pairs")
@@ -49,7 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _flow(args: argparse.Namespace) -> None:
-    for option, value in (("--textureless-fraction", args.textureless_fraction), ("--resume", args.resume)):
+    for option, value in (("--textureless-fraction", args.textureless_fraction), ("--resume", args.resume),
+                          ("--render-step", args.render_step > 1)):
         if value:
             raise ConfigError(f"{option} applies to sequences, not to --flow pairs")
     start = time.perf_counter()
@@ -67,7 +70,8 @@ def run(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     folders = generate(args.out, args.layout, args.sequences, args.frames, args.size, args.seed, args.motion,
                        args.textureless_fraction, force=args.force, room_objects=args.room_objects,
-                       resume=args.resume)
-    print(f"dvo synth: wrote {len(folders)} sequences x {args.frames} frames ({args.layout} layout) to {args.out}"
+                       resume=args.resume, render_step=args.render_step)
+    written = -(-args.frames // args.render_step)
+    print(f"dvo synth: wrote {len(folders)} sequences x {written} frames ({args.layout} layout) to {args.out}"
           f" in {time.perf_counter() - start:.1f} s")
     return 0

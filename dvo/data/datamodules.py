@@ -305,7 +305,7 @@ class SyntheticDataModule(VODataModule):
     KITTI or TUM reader of their layout.
 
     The data lives in `root/<layout>-<motion>-<sequences>x<frames>-<H>x<W>-seed<seed>-tl<fraction>` (and
-    `-obj<room_objects>` when given), so
+    `-obj<room_objects>` when given, `-every<render_step>` when above 1), so
     other generation settings never reuse stale frames; it is generated into a partial folder renamed
     when complete, and a render interrupted part way resumes from the sequences it finished
     (`render_once`). The last `val_count` sequences form the val split, the others train; the test split is the
@@ -328,6 +328,9 @@ class SyntheticDataModule(VODataModule):
         test_textureless_fraction: that of the test set (default `textureless_fraction`).
         room_objects: furniture boxes of each hand-held room, training and test sets (default 14,
             `dvo.data.synthetic.ROOM_OBJECTS`); hand-held motion only.
+        render_step: render only every k-th frame of each sequence's `frames` (training and test sets): the
+            frames `frame_step: k` reads from the full footage, the same rooms and paths, at 1/k of the
+            rendering time; read them with `frame_step: 1` (`train_phases` has no other phases to take).
         (the rest: see `VODataModule`)
     """
 
@@ -338,7 +341,7 @@ class SyntheticDataModule(VODataModule):
                  test_textureless_fraction: float | None = None, seq_len: int = 11, stride: int = 1,
                  skips: list[int] | None = None, batch_size: PositiveInt = 4, num_workers: NonNegativeInt = 0,
                  cache_dir: str | None = DEFAULT_CACHE_DIR, frame_step: PositiveInt = 1,
-                 room_objects: int | None = None, train_phases: bool = False) -> None:
+                 room_objects: int | None = None, train_phases: bool = False, render_step: PositiveInt = 1) -> None:
         size = list(SYNTH_IMAGE_SIZE if image_size is None else image_size)
         test_seed = seed + 1 if test_seed is None else test_seed
         if test_count and test_seed == seed:
@@ -349,15 +352,16 @@ class SyntheticDataModule(VODataModule):
         test = [f"{TEST_PREFIX}{name}" for name in synthetic_names(layout, test_count)] if test_count else held
         super().__init__(names[: len(names) - val_count], held, test, size, seq_len, stride, skips, batch_size,
                          num_workers, cache_dir, frame_step, train_phases)
-        self.layout, self.motion, self.room_objects = layout, motion, room_objects
+        self.layout, self.motion, self.room_objects, self.render_step = layout, motion, room_objects, render_step
         # name prefix -> (sequences, frames, seed, textureless fraction)
         self.datasets = {"": (sequences, frames, seed, textureless_fraction)}
         if test_count:
             test_tl = textureless_fraction if test_textureless_fraction is None else test_textureless_fraction
             self.datasets[TEST_PREFIX] = (test_count, test_frames or frames, test_seed, test_tl)
         objects = "" if room_objects is None else f"-obj{room_objects}"
+        every = "" if render_step == 1 else f"-every{render_step}"
         self.folders = {prefix: Path(root) / (f"{layout}-{motion}-{count}x{n}-{size[0]}x{size[1]}-seed{s}-tl{tl:g}"
-                                              f"{objects}") for prefix, (count, n, s, tl) in self.datasets.items()}
+                                              f"{objects}{every}") for prefix, (count, n, s, tl) in self.datasets.items()}
         self.folder = self.folders[""]
 
     def generate(self) -> Path:
@@ -372,7 +376,7 @@ class SyntheticDataModule(VODataModule):
         assert size is not None  # a synthetic dataset always has a size (its folder names it)
         return render_once(self.folders[prefix], lambda out: generate(
             out, self.layout, count, frames, size, seed, self.motion, textureless, room_objects=self.room_objects,
-            force=True, resume=True), resume=True)  # the partial folder is render_once's own
+            force=True, resume=True, render_step=self.render_step), resume=True)  # the partial folder is render_once's own
 
     def read_sequence(self, name: str) -> Sequence:
         prefix = TEST_PREFIX if name.startswith(TEST_PREFIX) else ""

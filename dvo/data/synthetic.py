@@ -458,20 +458,23 @@ class SyntheticSequence:
 
 
 def make_sequence(frames: int, size: tuple[int, int], motion: str, seed: int,
-                  textureless_fraction: float = 0.0, room_objects: int | None = None) -> SyntheticSequence:
+                  textureless_fraction: float = 0.0, room_objects: int | None = None,
+                  render_step: int = 1) -> SyntheticSequence:
     """Generate one sequence (motion, scene, intrinsics, texture-less stretch) from `seed`.
 
     Args:
-        frames: number of frames N.
+        frames: number of frames of the motion N.
         size: (H, W).
         motion: "car" (street, 10 Hz) or "handheld" (room, about 30 Hz).
         seed: all randomness derives from it.
         textureless_fraction: share of the frames, one contiguous stretch, rendered in flat colours.
         room_objects: furniture boxes of a hand-held room (default `ROOM_OBJECTS`); more boxes, more depth
             edges in view (a room's walls alone are nearly planar: translation looks like rotation).
+        render_step: keep every `render_step`-th frame (0, k, 2k, ...) of the N: the frames a reader with
+            `frame_step` k takes from the full sequence, the same scene and stretch, ceil(N / k) frames.
 
     Raises:
-        ConfigError: `room_objects` for a motion whose scene is not a room, or below 0.
+        ConfigError: `room_objects` for a motion whose scene is not a room, or below 0; `render_step` < 1.
     """
     move, build, focal_ratio = MOTIONS[motion]
     if room_objects is not None and build is not room_scene:
@@ -479,6 +482,8 @@ def make_sequence(frames: int, size: tuple[int, int], motion: str, seed: int,
                           "is not a room")
     if room_objects is not None and room_objects < 0:
         raise ConfigError(f"room_objects must be >= 0, got {room_objects}")
+    if render_step < 1:
+        raise ConfigError(f"render_step must be >= 1, got {render_step}")
     rng = np.random.default_rng(seed)
     poses, timestamps = move(frames, rng)
     scene = build(poses, rng, seed) if room_objects is None else room_scene(poses, rng, seed, room_objects)
@@ -487,7 +492,9 @@ def make_sequence(frames: int, size: tuple[int, int], motion: str, seed: int,
     if stretch:
         first = int(rng.integers(0, frames - stretch + 1))
         textured[first : first + stretch] = False
-    return SyntheticSequence(scene, poses, timestamps, default_intrinsics(size, focal_ratio), size, textured)
+    kept = slice(None, None, render_step)
+    return SyntheticSequence(scene, poses[kept], timestamps[kept], default_intrinsics(size, focal_ratio), size,
+                             textured[kept])
 
 
 # ---------------------------------------------------------------------------------------------- writers
@@ -539,11 +546,12 @@ def write_tum_sequence(root: Path, name: str, sequence: SyntheticSequence, epoch
 
 def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tuple[int, int], seed: int,
              motion: str, textureless_fraction: float = 0.0, workers: int | None = None,
-             force: bool = False, room_objects: int | None = None, resume: bool = False) -> list[Path]:
+             force: bool = False, room_objects: int | None = None, resume: bool = False,
+             render_step: int = 1) -> list[Path]:
     """Render `sequences` sequences of `frames` frames into `out` in the KITTI or TUM layout.
 
-    Sequence i is named `NN` = `i:02d` and uses seed `seed * SEED_STRIDE + i`; `room_objects`: see
-    `make_sequence`. Returns the folders written by this call.
+    Sequence i is named `NN` = `i:02d` and uses seed `seed * SEED_STRIDE + i`; `room_objects`, `render_step`
+    (write every k-th frame only): see `make_sequence`. Returns the folders written by this call.
     While it runs, `out/.rendered/` holds its settings and a mark for each sequence written (removed when all
     are). With `resume`, an `out` that an interrupted `generate` left keeps the sequences it marked and the
     others are rendered again; an `out` without marks is treated as without `resume`.
@@ -557,7 +565,8 @@ def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tu
     """
     out = Path(out)
     settings = {"layout": layout, "sequences": sequences, "frames": frames, "size": list(size), "seed": seed,
-                "motion": motion, "textureless_fraction": textureless_fraction, "room_objects": room_objects}
+                "motion": motion, "textureless_fraction": textureless_fraction, "room_objects": room_objects,
+                "render_step": render_step}
     record = out / RENDERED_DIR / SETTINGS_FILE
     if resume and record.is_file():
         _check_resumed(record, settings)
@@ -569,8 +578,8 @@ def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tu
         shutil.rmtree(record.parent, ignore_errors=True)  # marks of another render into a forced `out`
         record.parent.mkdir(parents=True)
         record.write_text(json.dumps(settings))
-    jobs = [(out, layout, i, frames, tuple(size), motion, seed * SEED_STRIDE + i, textureless_fraction, room_objects)
-            for i in range(sequences) if not _rendered(out, i).is_file()]
+    jobs = [(out, layout, i, frames, tuple(size), motion, seed * SEED_STRIDE + i, textureless_fraction, room_objects,
+             render_step) for i in range(sequences) if not _rendered(out, i).is_file()]
     workers = min(len(jobs), workers or os.cpu_count() or 1)
     if workers <= 1:
         folders = [_render_job(job) for job in jobs]
@@ -583,6 +592,7 @@ def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tu
 
 RENDERED_DIR = ".rendered"  # `generate`'s settings and marks of the sequences written, while it runs
 SETTINGS_FILE = "settings.json"
+SETTING_DEFAULTS = {"render_step": 1}  # settings that renders of earlier versions did not record
 
 
 def _check_resumed(record: Path, settings: dict) -> None:
@@ -591,7 +601,7 @@ def _check_resumed(record: Path, settings: dict) -> None:
         before = json.loads(record.read_text())
     except (OSError, ValueError) as err:
         raise ConfigError(f"{record}: unreadable settings of an interrupted render ({err})") from None
-    changed = sorted(key for key in settings if before.get(key) != settings[key])
+    changed = sorted(key for key in settings if before.get(key, SETTING_DEFAULTS.get(key)) != settings[key])
     if changed:
         raise ConfigError(f"{record.parent.parent}: an interrupted render with other settings is there "
                           f"({', '.join(f'{k} {before.get(k)} -> {settings[k]}' for k in changed)}); "
@@ -605,10 +615,11 @@ def _rendered(out: Path, i: int) -> Path:
 
 def _render_job(job: tuple) -> Path:
     """Render, write and mark one sequence of `generate`: (out, layout, i, frames, size, motion, seed, fraction,
-    room_objects)."""
-    out, layout, i, frames, size, motion, seed, fraction, room_objects = job
+    room_objects, render_step)."""
+    out, layout, i, frames, size, motion, seed, fraction, room_objects, render_step = job
     with _one_thread():
-        folder = _write(out, layout, i, make_sequence(frames, size, motion, seed, fraction, room_objects))
+        sequence = make_sequence(frames, size, motion, seed, fraction, room_objects, render_step)
+        folder = _write(out, layout, i, sequence)
     _rendered(out, i).touch()  # `generate` made the folder before the first job
     return folder
 
