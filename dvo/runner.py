@@ -13,7 +13,7 @@ import subprocess
 import sys
 import threading
 from collections.abc import Callable, Iterator
-from contextlib import AbstractContextManager, contextmanager
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -119,15 +119,20 @@ def is_finished(spec: RunSpec) -> bool:
     return RunResults.read(spec.run).finished(spec.test)
 
 
-# The runs' processes now running (`execute`), to pass a SIGTERM on to (`forward_sigterm`).
+# The runs' processes now running (`execute`), to pass a SIGTERM on to (`forward_sigterm`), and whether one
+# came: after it no run process starts (a stopped sweep launches no further cells).
 _RUNNING: set[subprocess.Popen] = set()
 _RUNNING_LOCK = threading.Lock()
+_STOPPED = threading.Event()
 
 
-def _call(command: list[str], out: IO[str]) -> int:
-    """Run `command` to its end with output into `out`; the process is in `_RUNNING` meanwhile."""
-    proc = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT)
+def _call(command: list[str], out: IO[str]) -> int | None:
+    """Run `command` to its end with output into `out`, its exit status; the process is in `_RUNNING`
+    meanwhile. None, and nothing run, after a SIGTERM that `forward_sigterm` passed on."""
     with _RUNNING_LOCK:
+        if _STOPPED.is_set():
+            return None
+        proc = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT)
         _RUNNING.add(proc)
     try:
         return proc.wait()
@@ -150,17 +155,21 @@ def handling(signum: int, handler: Callable[[int, Any], None]) -> Iterator[None]
         signal.signal(signum, previous)
 
 
-def forward_sigterm() -> AbstractContextManager[None]:
+@contextmanager
+def forward_sigterm() -> Iterator[None]:
     """Inside, a SIGTERM to this process (a scheduler's requeue or preemption, `kill`) goes on to the runs'
     processes, which save at the end of their step and exit; this process waits for them instead of dying
-    first."""
+    first, and starts no other run process (`execute` raises `ConfigError` for those)."""
 
     def forward(signum: int, frame: Any) -> None:
         with _RUNNING_LOCK:
+            _STOPPED.set()
             for proc in _RUNNING:
                 proc.send_signal(signum)
 
-    return handling(signal.SIGTERM, forward)
+    _STOPPED.clear()
+    with handling(signal.SIGTERM, forward):
+        yield
 
 
 def execute(spec: RunSpec) -> RunResults:
@@ -179,6 +188,10 @@ def execute(spec: RunSpec) -> RunResults:
             out.write(f"$ {' '.join(spec.command(sub))}\n")
             out.flush()
             code = _call(spec.command(sub), out)
+            if code is None:
+                out.write("not started: stopped by SIGTERM\n")
+                raise ConfigError(f"run {spec.name}: `dvo {sub}` not started, stopped by SIGTERM; the same command "
+                                  "again resumes")
             if code != 0:
                 raise ConfigError(f"run {spec.name}: `dvo {sub}` exited with status {code}; see {log}")
     return RunResults.read(spec.run)

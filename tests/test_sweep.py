@@ -4,6 +4,9 @@ failed and surplus trials."""
 
 import os
 import re
+import signal
+import sys
+import threading
 import time
 from pathlib import Path
 
@@ -14,6 +17,7 @@ import yaml
 from dvo import sweep, tune
 from dvo.cli import main
 from dvo.cli import sweep as sweep_command
+from dvo.runner import RunSpec
 
 
 def _grid(tmp_path: Path) -> Path:
@@ -51,6 +55,34 @@ def test_one_job_leaves_the_threads_alone(launched, monkeypatch, tmp_path) -> No
     monkeypatch.delenv("OMP_NUM_THREADS")
     main(["sweep", str(_grid(tmp_path)), "--runs-dir", str(tmp_path / "runs")])
     assert {threads for _, threads in launched} == {None}
+
+
+def test_a_sigterm_stops_the_running_cell_and_starts_no_other(monkeypatch, tmp_path, capsys) -> None:
+    """SIGTERM to a sweep (`kill`, a preemption) goes on to the running cell's process, and the cells still
+    queued are not started: the sweep waits, says which, and exits with an error; rerunning resumes them."""
+    started = tmp_path / "started"
+    sleeper = [sys.executable, "-c", f"open({str(started)!r}, 'a').write('x'); import time; time.sleep(60)"]
+    monkeypatch.setattr(sweep_command, "is_finished", lambda spec: False)
+    monkeypatch.setattr(sweep_command, "check_options", lambda specs, source: None)
+    monkeypatch.setattr(RunSpec, "command", lambda self, sub: sleeper)
+
+    def stop_once_started() -> None:
+        while not started.exists():
+            time.sleep(0.05)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=stop_once_started, daemon=True).start()
+    spec = {"name": "grid", "configs": ["conf/demo.yaml"], "grid": {"seed_everything": [0, 1, 2]}}
+    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(spec))
+    began = time.monotonic()
+    code, err = _dvo(["sweep", str(tmp_path / "grid.yaml"), "--runs-dir", str(tmp_path / "runs")], capsys)
+    assert code != 0 and time.monotonic() - began < 30  # the sleeper got the SIGTERM
+    assert started.read_text() == "x"  # one process started, none after the signal
+    assert "grid-seed_everything0: `dvo fit` exited with status -15" in err
+    for cell in (1, 2):
+        assert f"grid-seed_everything{cell}: `dvo fit` not started, stopped by SIGTERM" in err
+        log = tmp_path / "runs" / f"grid-seed_everything{cell}" / "launch.log"
+        assert "not started: stopped by SIGTERM" in log.read_text()
 
 
 def _dvo(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
