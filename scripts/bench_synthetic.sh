@@ -15,6 +15,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DVO=${DVO:-.venv/bin/dvo}
+PYTHON=${PYTHON:-.venv/bin/python}
 KITTI=(--config conf/demo.yaml --config conf/experiments/evidence.yaml)
 TUM=("${KITTI[@]}" --config conf/experiments/evidence_tum.yaml)
 
@@ -43,8 +44,8 @@ tum() {
 }
 
 # The untrained network (statistics fitted, weights at initialisation) on the furnished 128x192 test set, run
-# <name>, with the extra options given; skipped once it has results.
-furnished128_untrained() {  # furnished128_untrained <name> [options]
+# <name>, with the extra options given (another size among them); skipped once it has results.
+furnished_untrained() {  # furnished_untrained <name> [options]
   local name=$1
   shift
   [ -f "runs/$name/results.json" ] || $DVO test "${TUM[@]}" --config conf/experiments/evidence_tum_furnished.yaml \
@@ -70,13 +71,33 @@ tum-probes() {
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_width.yaml --runs-dir runs --jobs 2
   # The 6,000-step probe at two more seeds.
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_long_seeds.yaml --runs-dir runs --jobs 2
+  # The SE(3) head pooling into a 2x3 grid, and the frames at 256x384, three seeds each.
+  $DVO sweep conf/sweeps/evidence_tum_probe_furnished_grid.yaml --runs-dir runs --jobs 2
+  $DVO sweep conf/sweeps/evidence_tum_probe_furnished_frames256.yaml --runs-dir runs --jobs 2
   [ -f runs/evidence_tum_pairs_test/results.json ] || $DVO test "${tum_stage1[@]}" --name evidence_tum_pairs_test \
     --runs_dir runs --wandb false --ckpt_path runs/evidence_tum_pairs-seed0/checkpoints/last.ckpt
   # The untrained network on the furnished 128x192 test set of the last probes, also read at 5 Hz (the rate
   # probe's test) and at width 1/4 (the width probe's).
-  furnished128_untrained evidence_tum_furnished128_untrained
-  furnished128_untrained evidence_tum_furnished128_5hz_untrained --data.init_args.frame_step 6
-  furnished128_untrained evidence_tum_furnished128_wide_untrained --model.init_args.network.init_args.width 0.25
+  furnished_untrained evidence_tum_furnished128_untrained
+  furnished_untrained evidence_tum_furnished128_5hz_untrained --data.init_args.frame_step 6
+  furnished_untrained evidence_tum_furnished128_wide_untrained --model.init_args.network.init_args.width 0.25
+  furnished_untrained evidence_tum_furnished256_untrained --data.init_args.image_size "[256, 384]" \
+    --data.init_args.render_step 3 --data.init_args.frame_step 1
+  directions
+}
+
+# How much of each step's direction two frames show the classic baseline at 128x192 (also 5 Hz, and 256x384
+# frames downsampled) and at 256x384 (the 10 Hz frames the 256x384 probe rendered), on the 6 test paths.
+directions() {
+  local axes=("$PYTHON" scripts/translation_axes.py --baseline --dataset tum)
+  local small=data/synthetic/tum-handheld-6x600-128x192-seed11-tl0-obj48
+  local large=data/synthetic/tum-handheld-6x600-256x384-seed11-tl0-obj48-every3
+  local paths=(rgbd_dataset_synth_00 rgbd_dataset_synth_01 rgbd_dataset_synth_02 rgbd_dataset_synth_03
+               rgbd_dataset_synth_04 rgbd_dataset_synth_05)
+  "${axes[@]}" --root $small --frame-step 3 --sequences "${paths[@]}"
+  "${axes[@]}" --root $small --frame-step 6 --sequences "${paths[@]}"
+  "${axes[@]}" --root $large --sequences "${paths[@]}"
+  "${axes[@]}" --root $large --size 128x192 --sequences "${paths[@]}"
 }
 
 # The TUM layout in furnished rooms at 128x192 (48 boxes a room, conf/experiments/evidence_tum_furnished.yaml):
@@ -85,7 +106,7 @@ tum-probes() {
 tum-furnished() {
   stage0
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_phases.yaml --runs-dir runs --jobs 2
-  furnished128_untrained evidence_tum_furnished128_untrained
+  furnished_untrained evidence_tum_furnished128_untrained
   $DVO sweep conf/sweeps/evidence_tum_furnished_ablation.yaml --runs-dir runs --jobs 2
 }
 
