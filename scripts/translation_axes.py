@@ -45,6 +45,7 @@ def main() -> None:
     parser.add_argument("--seq-len", type=int, default=2)
     args = parser.parse_args()
     module = None if args.baseline else load_module(args.ckpt)
+    size = None if module is None else trained_size(run_config(args.ckpt))
     est, gt = [], []
     for name in args.sequences:
         sequence = every(read(args.dataset, args.root, name, "image_2"), args.frame_step)
@@ -54,7 +55,7 @@ def main() -> None:
             est.append(relative_poses(result.poses)[measured])
             gt.append(relative_poses(sequence.poses)[measured])
         else:
-            reader = SequenceReader(sequence, trained_size(run_config(args.ckpt)))
+            reader = SequenceReader(sequence, size)
             est.append(relative_poses(predict_reader(module, reader, seq_len=args.seq_len).trajectory.poses.numpy()))
             gt.append(relative_poses(sequence.poses))
     e, g = np.concatenate(est), np.concatenate(gt)
