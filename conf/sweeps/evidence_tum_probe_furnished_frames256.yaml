@@ -1,6 +1,6 @@
 # A controlled probe of the TUM layout's stage 1 in furnished rooms (docs/results.md, "TUM layout"): at 128x192
 # the classic baseline reads the sideways and vertical direction of a step hardly at all (unit-vector
-# correlation 0.23 / 0.19 on the test paths) and at 256x384 well (0.65 / 0.70): the texture that tells a step
+# correlation 0.27 / 0.20 on the test paths) and at 256x384 well (0.72 / 0.71): the texture that tells a step
 # from a turn is finer than a pixel at 128x192. One change against evidence_tum_probe_furnished_phases' control
 # and evidence_tum_probe_furnished_seeds (160 rooms, 3,000 steps, seeds 0-2): frames of 256x384, the same rooms,
 # paths and 10 Hz frames (rendered with `render_step: 3` and read with `frame_step: 1`: the frames that
