@@ -1,6 +1,7 @@
 """Data loading: KITTI loader frames/s on the real sequence 06 sample, cold (PNG decode + resize) and from
 the frame cache, with 0 and 2 DataLoader workers; the cache speed-up; `dvo synth` time of the demo set; the
-renderer's ms/frame in a furnished room against testing every box on every ray."""
+renderer's ms/frame in a furnished room against testing every box on every ray; the photometric jitter of a
+training batch against kornia.enhance's four adjustments over the whole batch."""
 
 from __future__ import annotations
 
@@ -13,11 +14,12 @@ from torch.utils.data import DataLoader
 
 from benchmarks.common import Result, median_time
 from dvo.data import kitti
+from dvo.data.augment import Augmentation
 from dvo.data.cache import FrameCache
 from dvo.data.sequence import SequenceReader
 from dvo.data.synthetic import generate, make_sequence, render
 from dvo.data.windows import WindowDataset
-from tests.reference import nearest_boxes
+from tests.reference import kornia_jitter, nearest_boxes
 
 KITTI_ROOT = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "kitti" / "dataset"
 SIZES = ((384, 1280), (192, 640))
@@ -27,6 +29,7 @@ DEMO = {"layout": "kitti", "sequences": 3, "frames": 300, "size": (64, 192), "se
 REPEATS = 3
 RENDER_SIZES = ((128, 192), (256, 384))
 RENDER_FRAMES = 5  # frames of one furnished room's path, each timed
+JITTER_BATCH = (32, 2)  # windows x frames of a stage-1 batch (random pairs)
 
 
 def _frames_per_second(reader: SequenceReader, workers: int) -> float:
@@ -89,6 +92,26 @@ def _render_results() -> list[Result]:
     return results
 
 
+def _jitter_seconds(H: int, W: int) -> tuple[float, float]:
+    """Median seconds of `Augmentation`'s jitter of a batch of HxW frames, and of kornia's four adjustments."""
+    images = torch.rand(*JITTER_BATCH, 3, H, W, generator=torch.Generator().manual_seed(0))
+    frames = images.flatten(0, 1)
+    factors = [torch.full((len(frames),), value) for value in (0.05, 1.1, 0.9, 0.03)]
+    jitter = Augmentation(flip_p=0.0)
+    ours = median_time(lambda: jitter({"images": images}), repeats=REPEATS)
+    return ours, median_time(lambda: kornia_jitter(frames, *factors), repeats=REPEATS)
+
+
+def _jitter_results() -> list[Result]:
+    results = []
+    note = f"{JITTER_BATCH[0]} windows x {JITTER_BATCH[1]} frames, float32, CPU, {torch.get_num_threads()} threads"
+    for H, W in RENDER_SIZES:
+        ours, kornia = _jitter_seconds(H, W)
+        results += [Result("data", f"jitter batch {W}x{H}", 1000 * ours, "ms", note),
+                    Result("data", f"jitter batch {W}x{H} vs kornia's four passes", kornia / ours, "ratio", note)]
+    return results
+
+
 def run() -> list[Result]:
     results = _loader_results() if KITTI_ROOT.is_dir() else []
-    return [*results, _synth_result(), *_render_results()]
+    return [*results, _synth_result(), *_render_results(), *_jitter_results()]

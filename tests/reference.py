@@ -40,3 +40,12 @@ def nearest_boxes(scene, T_w_c, K, size):
     hit = torch.isfinite(best)
     z = best * (rays[:, 2] / rays.norm(dim=-1))
     return torch.where(hit, box, -1).reshape(H, W), torch.where(hit, z, float("inf")).reshape(H, W)
+
+
+def kornia_jitter(images, brightness, contrast, saturation, hue):
+    """kornia.enhance's four photometric adjustments in turn, each over the whole batch (N, 3, H, W): what
+    `dvo.data.augment.photometric` computes in one pass."""
+    import kornia.enhance as KE
+
+    x = KE.adjust_contrast(KE.adjust_brightness(images, brightness), contrast)
+    return KE.adjust_hue(KE.adjust_saturation(x, saturation), hue)

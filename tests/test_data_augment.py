@@ -1,14 +1,18 @@
 """Augmentation: flips mirror the poses exactly (and the scene), reversal inverts them, jitter is per window."""
 
 import numpy as np
+import pytest
 import torch
 
-from dvo.data.augment import Augmentation, flip_window, reverse_window
+from dvo.data import augment
+from dvo.data.augment import Augmentation, flip_window, photometric, reverse_window
 from dvo.data.images import write_rgb
 from dvo.data.sequence import Sequence, SequenceReader
 from dvo.data.synthetic import Scene, make_sequence, render, to_uint8
 from dvo.data.windows import WindowDataset
+from dvo.errors import ConfigError
 from dvo.geometry import relative_poses
+from tests.reference import kornia_jitter
 
 SIZE = (24, 40)
 S4 = torch.diag(torch.tensor([-1.0, 1.0, 1.0, 1.0], dtype=torch.float64))
@@ -90,3 +94,40 @@ def test_jitter_same_within_a_window_different_across():
     assert torch.allclose(out[:, 0], out[:, 1]) and torch.allclose(out[:, 0], out[:, 2])
     assert not torch.allclose(out[0], out[1])
     assert np.isfinite(out.numpy()).all() and out.min() >= 0 and out.max() <= 1
+
+
+def test_photometric_equals_kornias_four_adjustments_in_turn():
+    """One pass equals adjust_brightness, adjust_contrast, adjust_saturation, adjust_hue of kornia.enhance, on
+    random colours, greys, black and white, saturation clamped at 1 and hue turned across 0 and 2 pi."""
+    generator = torch.Generator().manual_seed(0)
+    images = torch.rand(8, 3, 6, 7, generator=generator)
+    images[0] = images[0].mean(0, keepdim=True)  # grey
+    images[1, :, :2] = 0.0  # black
+    images[1, :, 2:4] = 1.0  # white
+    images[2, 0], images[2, 1] = 1.0, 0.0  # saturated red to magenta, hue near 0 / 2 pi
+    brightness = torch.tensor([0.0, 0.1, -0.1, 0.05, -0.05, 0.0, 0.3, -0.3])
+    contrast = torch.tensor([1.0, 0.8, 1.2, 0.9, 1.1, 1.0, 0.5, 1.5])
+    saturation = torch.tensor([1.0, 1.2, 1.2, 0.8, 0.0, 2.0, 1.1, 0.9])
+    hue = torch.tensor([0.0, 0.05, -0.05, 3.0, -3.0, 0.5, -0.01, 0.01])
+    expected = kornia_jitter(images, brightness, contrast, saturation, hue)
+    out = photometric(images, brightness, contrast, saturation, hue)
+    assert torch.allclose(out, expected, atol=1e-5)
+    assert out.min() >= 0 and out.max() <= 1
+
+
+def test_jitter_on_the_cpu_in_chunks_equals_one_pass(monkeypatch):
+    """Frames jittered a few at a time (the CPU path) get what the whole batch in one pass gets."""
+    images = torch.rand(3, 4, 3, 8, 8, generator=torch.Generator().manual_seed(1))
+    out = {}
+    for pixels in (5 * 8 * 8, 10**9):  # 12 frames in chunks of 5, 5 and 2; all 12 at once
+        monkeypatch.setattr(augment, "CPU_CHUNK_PIXELS", pixels)
+        torch.manual_seed(0)
+        out[pixels] = Augmentation(flip_p=0.0)({"images": images})["images"]
+    assert torch.equal(out[5 * 8 * 8], out[10**9])
+    assert not torch.equal(out[10**9][0], out[10**9][1])  # and the windows differ
+
+
+@pytest.mark.parametrize("name, value", [("contrast", 1.5), ("saturation", -0.1), ("hue", 4.0), ("brightness", -1.0)])
+def test_jitter_ranges_outside_their_bounds_are_config_errors(name, value):
+    with pytest.raises(ConfigError, match=f"augmentation {name} must be in"):
+        Augmentation(**{name: value})

@@ -11,25 +11,60 @@ Always: uint8 images -> float32 in [0, 1]. In training, each switchable and draw
   same way, so every pose `T -> S4 T S4` with `S4 = diag(-1, 1, 1, 1)` (a proper rigid motion again) and
   the intrinsics `K -> F K S` with `F = [[-1, 0, W-1], [0, 1, 0], [0, 0, 1]]` (cx -> W-1-cx, skew negated);
 * photometric jitter (`jitter`): brightness, contrast, saturation and hue factors drawn per window and
-  applied identically to all its frames (kornia.enhance).
+  applied identically to all its frames: kornia.enhance's `adjust_brightness`, `adjust_contrast`,
+  `adjust_saturation` and `adjust_hue` in turn (equal to float rounding), computed in one pass (`photometric`)
+  and, on the CPU, a few frames at a time so that the pass stays in the cache (5x faster than kornia's four
+  passes over a batch at 256x384, `make bench`).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
-import kornia.enhance as KE
 import torch
 from torch import nn
 
+from dvo.errors import ConfigError
 from dvo.geometry import inverse
 
 UINT8_MAX = 255.0
+CPU_CHUNK_PIXELS = 2**17  # pixels of the frames jittered together on the CPU (about 1.5 MB of float32 RGB)
 
 
 def _where(mask: torch.Tensor, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     """Per-window select: mask (B,) bool; a, b (B, ...)."""
     return torch.where(mask.view(-1, *([1] * (a.dim() - 1))), a, b)
+
+
+def photometric(images: torch.Tensor, brightness: torch.Tensor, contrast: torch.Tensor, saturation: torch.Tensor,
+                hue: torch.Tensor) -> torch.Tensor:
+    """Brightness offset, contrast factor, saturation factor and hue shift (radians) per frame, in that order,
+    as kornia.enhance's `adjust_*` apply them (each result clamped to [0, 1]; saturation scaled and hue turned in
+    HSV, the value kept), in one pass without an HSV image.
+
+    Args:
+        images: (N, 3, H, W) float RGB in [0, 1].
+        brightness, contrast, saturation, hue: (N,) factors.
+    Returns:
+        (N, 3, H, W) float RGB in [0, 1].
+    """
+    def per_frame(factor: torch.Tensor) -> torch.Tensor:
+        return factor.to(images.dtype).view(-1, 1, 1, 1)
+
+    x = ((images + per_frame(brightness)).clamp(0, 1) * per_frame(contrast)).clamp(0, 1)
+    value, low = x.amax(-3, keepdim=True), x.amin(-3, keepdim=True)
+    chroma = value - low
+    r, g, b = x.split(1, dim=-3)
+    divisor = torch.where(chroma == 0, torch.ones_like(chroma), chroma)
+    # hue in sextants [0, 6), from the sextant of the first maximal channel (kornia's tie rule), then turned
+    sextant = torch.where((r >= g) & (r >= b), g - b, torch.where(g >= b, b - r + 2 * divisor, r - g + 4 * divisor))
+    sextant = torch.remainder(sextant / divisor + per_frame(hue) * (3 / math.pi), 6.0)
+    s = chroma / torch.where(value == 0, torch.ones_like(value), value + 1e-8)
+    chroma = value * (s * per_frame(saturation)).clamp_(0, 1)
+    # channel n of r, g, b (n = 5, 3, 1): value - chroma * clamp(min(k, 4 - k), 0, 1), k = (n + sextant) mod 6
+    k = torch.remainder(sextant + torch.tensor([5.0, 3.0, 1.0], dtype=x.dtype, device=x.device).view(1, 3, 1, 1), 6.0)
+    return value - chroma * torch.minimum(k, 4 - k).clamp_(0, 1)
 
 
 def reverse_window(batch: dict[str, Any], mask: torch.Tensor) -> dict[str, Any]:
@@ -75,6 +110,10 @@ class Augmentation(nn.Module):
     def __init__(self, flip_p: float = 0.5, reverse_p: float = 0.0, jitter: bool = True, brightness: float = 0.1,
                  contrast: float = 0.2, saturation: float = 0.2, hue: float = 0.05) -> None:
         super().__init__()
+        for name, spread, top in (("brightness", brightness, math.inf), ("contrast", contrast, 1.0),
+                                  ("saturation", saturation, 1.0), ("hue", hue, math.pi)):
+            if not 0 <= spread <= top:
+                raise ConfigError(f"augmentation {name} must be in [0, {top}], got {spread}")
         self.flip_p, self.reverse_p, self.jitter = flip_p, reverse_p, jitter
         self.brightness, self.contrast, self.saturation, self.hue = brightness, contrast, saturation, hue
 
@@ -85,12 +124,12 @@ class Augmentation(nn.Module):
         def draw(spread: float, centre: float) -> torch.Tensor:
             return (centre + spread * (2 * torch.rand(B, device=images.device) - 1)).repeat_interleave(T)
 
+        factors = [draw(self.brightness, 0.0), draw(self.contrast, 1.0), draw(self.saturation, 1.0),
+                   draw(self.hue, 0.0)]
         x = images.flatten(0, 1)
-        x = KE.adjust_brightness(x, draw(self.brightness, 0.0))
-        x = KE.adjust_contrast(x, draw(self.contrast, 1.0))
-        x = KE.adjust_saturation(x, draw(self.saturation, 1.0))
-        x = KE.adjust_hue(x, draw(self.hue, 0.0))
-        return x.view_as(images)
+        n = max(1, CPU_CHUNK_PIXELS // (x.shape[-2] * x.shape[-1])) if x.device.type == "cpu" else len(x)
+        parts = zip(x.split(n), *(f.split(n) for f in factors), strict=True)
+        return torch.cat([photometric(*part) for part in parts]).view_as(images)
 
     def forward(self, batch: dict[str, Any], train: bool = True) -> dict[str, Any]:
         """Augment a collated batch of windows (docs/architecture.md); `train=False` only converts images."""
