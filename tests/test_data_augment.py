@@ -127,7 +127,8 @@ def test_jitter_on_the_cpu_in_chunks_equals_one_pass(monkeypatch):
     assert not torch.equal(out[10**9][0], out[10**9][1])  # and the windows differ
 
 
-@pytest.mark.parametrize("name, value", [("contrast", 1.5), ("saturation", -0.1), ("hue", 4.0), ("brightness", -1.0)])
+@pytest.mark.parametrize("name, value", [("contrast", 1.5), ("saturation", -0.1), ("hue", 4.0), ("brightness", -1.0),
+                                         ("flip_p", 1.5), ("reverse_p", -0.5)])
 def test_jitter_ranges_outside_their_bounds_are_config_errors(name, value):
     with pytest.raises(ConfigError, match=f"augmentation {name} must be in"):
         Augmentation(**{name: value})

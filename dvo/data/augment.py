@@ -110,10 +110,11 @@ class Augmentation(nn.Module):
     def __init__(self, flip_p: float = 0.5, reverse_p: float = 0.0, jitter: bool = True, brightness: float = 0.1,
                  contrast: float = 0.2, saturation: float = 0.2, hue: float = 0.05) -> None:
         super().__init__()
-        for name, spread, top in (("brightness", brightness, math.inf), ("contrast", contrast, 1.0),
-                                  ("saturation", saturation, 1.0), ("hue", hue, math.pi)):
-            if not 0 <= spread <= top:
-                raise ConfigError(f"augmentation {name} must be in [0, {top}], got {spread}")
+        for name, value, top in (("flip_p", flip_p, 1.0), ("reverse_p", reverse_p, 1.0),
+                                 ("brightness", brightness, math.inf), ("contrast", contrast, 1.0),
+                                 ("saturation", saturation, 1.0), ("hue", hue, math.pi)):
+            if not 0 <= value <= top:
+                raise ConfigError(f"augmentation {name} must be in [0, {top}], got {value}")
         self.flip_p, self.reverse_p, self.jitter = flip_p, reverse_p, jitter
         self.brightness, self.contrast, self.saturation, self.hue = brightness, contrast, saturation, hue
 
