@@ -6,7 +6,9 @@ from pathlib import Path
 
 
 class DvoError(Exception):
-    """Base class of every error caused by user input (files, options)."""
+    """Base class of every error caused by user input (files, options); `dvo` exits with `status`."""
+
+    status = 2
 
 
 class FormatError(DvoError):
@@ -35,3 +37,10 @@ class ConfigError(DvoError):
 
 class UsageError(ConfigError):
     """Options that do not go together; `dvo` prints the command's usage line before the message."""
+
+
+class RunInUseError(DvoError):
+    """Another process holds the run directory (`dvo.lit.lock`); `dvo` exits with `status`, so that a sweep can
+    tell a cell that runs elsewhere from one that failed."""
+
+    status = 75  # EX_TEMPFAIL of sysexits.h: try again later

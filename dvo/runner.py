@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from dvo.errors import ConfigError, FormatError
+from dvo.errors import ConfigError, FormatError, RunInUseError
 from dvo.lit.run import RunDir, RunResults
 from dvo.yamlfile import read_mapping
 
@@ -176,6 +176,7 @@ def execute(spec: RunSpec) -> RunResults:
     """Run (or resume) `fit`, then `test`; output goes to `<run>/launch.log`. Returns the results.
 
     Raises:
+        RunInUseError: another process holds the run (`dvo.lit.lock`): nothing was run.
         ConfigError: a subprocess failed; the message names the log file.
     """
     spec.run.root.mkdir(parents=True, exist_ok=True)
@@ -192,6 +193,8 @@ def execute(spec: RunSpec) -> RunResults:
                 out.write("not started: stopped by SIGTERM\n")
                 raise ConfigError(f"run {spec.name}: `dvo {sub}` not started, stopped by SIGTERM; the same command "
                                   "again resumes")
+            if code == RunInUseError.status:
+                raise RunInUseError(f"run {spec.name}: in use by another process, left to it; see {log}")
             if code != 0:
                 raise ConfigError(f"run {spec.name}: `dvo {sub}` exited with status {code}; see {log}")
     return RunResults.read(spec.run)

@@ -14,7 +14,9 @@ test: true                          # run `dvo test` after each fit
 ```
 
 Cells are separate processes named `<name>-<label><value>...`; launching the sweep again skips
-finished cells and resumes interrupted ones from their `last.ckpt`. With `--jobs N` the CPU cores are
+finished cells and resumes interrupted ones from their `last.ckpt`; a cell that another process runs (the
+same sweep launched twice, on one machine or several sharing the runs folder: `dvo.lit.lock`) is left to it,
+so two launches share the cells out. With `--jobs N` the CPU cores are
 shared out: each cell gets `cores // N` threads (`OMP_NUM_THREADS`, unless it is set already), so N
 parallel cells do not oversubscribe the machine. The summary is written to
 `<runs_dir>/<name>/summary.md` and `summary.csv`.

@@ -12,7 +12,7 @@ here: nothing outside `dvo.cli` imports it (tests/test_cli_layout.py walks the i
 starts `dvo fit` runs (`sweep`, `tune`, `demo`) sets `FIT_ARGUMENTS = True`: the arguments after the first
 `--` go to every run's `dvo fit` as `args.fit_args` (`dvo sweep FILE -- --trainer.max_steps 50`); other
 commands take nothing after `--`. A `DvoError` is the one error boundary: `dvo CMD: error: ...` and exit
-status 2 (a `UsageError` also prints the command's usage line).
+status 2 (a `UsageError` also prints the command's usage line; a `RunInUseError`, a run another process holds, 75).
 
 A closed standard output (`dvo evaluate ... | head -1`) is not an error of the command: once a write meets
 the closed pipe, stdout is pointed at `os.devnull` (the recipe of the Python docs' note on SIGPIPE) and the
@@ -149,7 +149,7 @@ def _run(argv: list[str]) -> int:
         return _command(name, rest)
     except DvoError as err:
         print(f"dvo {name}: error: {err}", file=sys.stderr)
-        return 2
+        return err.status
 
 
 def main(argv: list[str] | None = None) -> int:

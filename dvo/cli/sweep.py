@@ -15,7 +15,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from dvo.errors import ConfigError, DvoError
+from dvo.errors import ConfigError, DvoError, RunInUseError
 from dvo.runner import RunSpec, check_options, execute, forward_sigterm, is_finished, shared_cores
 from dvo.slurm import batch_script, parse_directives, requeue_on_warning, submit
 from dvo.sweep import Sweep, summary_rows, write_summary
@@ -104,12 +104,16 @@ def run(args: argparse.Namespace) -> int:
         return _submit(sweep, cells, indices, args, extra)
     print(f"dvo sweep {sweep.name}: {len(cells)} cells, {len(cells) - len(todo)} finished, {len(todo)} to run")
     failures: list[str] = []
+    elsewhere: list[str] = []
     jobs = max(1, args.jobs)
 
     def run(spec: RunSpec) -> None:
         try:
             execute(spec)
             print(f"  done: {spec.name}")
+        except RunInUseError:
+            elsewhere.append(spec.name)
+            print(f"  skipped: {spec.name} (another process runs it)")
         except DvoError as err:
             failures.append(str(err))
 
@@ -118,6 +122,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {jobs} cells at a time, {threads} thread(s) each")
         list(pool.map(run, todo))
     _summarise(sweep, cells, args.runs_dir)
+    if elsewhere:
+        print(f"{len(elsewhere)} cells run in another process, left to it: {', '.join(elsewhere)}; this command "
+              "again (or --collect) once they end gives the whole summary")
     if failures:
         raise ConfigError("; ".join(failures))
     return 0

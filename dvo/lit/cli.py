@@ -5,7 +5,8 @@ On top of LightningCLI this adds the run directory (`runs/<name>/`, see `dvo.lit
 every `--save_every_n_steps` steps and at the end, `best.ckpt` by validation t_rel), atomic saves,
 and automatic resume: relaunching the same command continues from `runs/<name>/checkpoints/last.ckpt`
 with the same wandb run id and step counter. The checkpoint a command starts from is checked before
-anything is written (`dvo.lit.resume`): readable, options that agree with it, steps left to train.
+anything is written (`dvo.lit.resume`): readable, options that agree with it, steps left to train. One process
+at a time writes a run directory (`dvo.lit.lock`): a second one on the same run exits with `RunInUseError.status`.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import os
 import re
 import sys
 import warnings
-from contextlib import redirect_stderr, redirect_stdout
+from contextlib import ExitStack, redirect_stderr, redirect_stdout
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +31,7 @@ from dvo.checkpoint import CheckpointError
 from dvo.errors import DataError
 from dvo.lit.callbacks import LastCheckpoint, ResultsCallback, StepProgressBar
 from dvo.lit.checkpoint_io import AtomicCheckpointIO
+from dvo.lit.lock import launches_run, run_lock
 from dvo.lit.resume import DATA_CONFIG_KEY, check_start, plain
 from dvo.lit.run import RunDir, run_name
 
@@ -56,7 +58,15 @@ class RunConfigCallback(SaveConfigCallback):
 
 
 class DvoCLI(LightningCLI):
-    """LightningCLI with run directories, default loggers and checkpoints, and auto-resume."""
+    """LightningCLI with run directories, default loggers and checkpoints, and auto-resume.
+
+    Args:
+        held: where the run directory's lock is held (`dvo.lit.lock`), released when the caller closes it.
+    """
+
+    def __init__(self, *args: Any, held: ExitStack, **kwargs: Any) -> None:
+        self.held = held
+        super().__init__(*args, **kwargs)
 
     def add_arguments_to_parser(self, parser: LightningArgumentParser) -> None:
         parser.add_argument("--name", type=str | None, default=None, help="Run name (default: <config>-<hash>)")
@@ -67,13 +77,15 @@ class DvoCLI(LightningCLI):
         parser.add_argument("--monitor", type=str, default="val/t_rel", help="metric of best.ckpt (lower is better)")
 
     def parse_arguments(self, parser: LightningArgumentParser, args: Any) -> None:
-        """Parse, find the run directory, resolve `--ckpt_path last`, and check the checkpoint given before
-        LightningCLI reads its hyper-parameters (`dvo.lit.resume`)."""
+        """Parse, find the run directory and hold it (`dvo.lit.lock`), resolve `--ckpt_path last`, and check the
+        checkpoint given before LightningCLI reads its hyper-parameters (`dvo.lit.resume`)."""
         super().parse_arguments(parser, args)
         subcommand = self.config["subcommand"]
         cfg = self.config[subcommand]
         files = [str(p) for p in (cfg.get("config") or [])]
         self.run = RunDir(Path(cfg.runs_dir) / (cfg.name or run_name(values(cfg), files)))
+        if launches_run():
+            self.held.enter_context(run_lock(self.run.root, subcommand))
         if cfg.get("ckpt_path") == "last":
             if not self.run.last_checkpoint.is_file():
                 raise DataError(f"--ckpt_path last: {self.run.last_checkpoint} does not exist")
@@ -164,7 +176,7 @@ TERMINATED_STATUS = 128 + 15
 def lightning_main(argv: list[str]) -> int:
     """Entry point of the Lightning subcommands; `argv` starts with the subcommand."""
     try:
-        with warnings.catch_warnings():  # Lightning's notes on choices dvo makes on purpose, for this call only
+        with ExitStack() as held, warnings.catch_warnings():  # Lightning's notes on dvo's choices, this call only
             warnings.filterwarnings("ignore", message="LightningCLI's args parameter is intended")
             warnings.filterwarnings("ignore", message="You have overridden `on_after_batch_transfer`")
             warnings.filterwarnings("ignore", message=r"`isinstance\(treespec, LeafSpec\)` is deprecated")
@@ -177,6 +189,7 @@ def lightning_main(argv: list[str]) -> int:
                 save_config_kwargs={"overwrite": True},
                 auto_configure_optimizers=False,
                 args=argv,
+                held=held,
             )
     except SIGTERMException:
         print("dvo: stopped by SIGTERM; the same command resumes from the run's last.ckpt", file=sys.stderr)
