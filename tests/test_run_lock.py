@@ -2,6 +2,8 @@
 before writing anything and names the holder; a sweep leaves such a cell to its holder and runs the others;
 the lock goes with its process, however it ends."""
 
+import errno
+import fcntl
 import json
 import signal
 import subprocess
@@ -36,11 +38,21 @@ def holder():
         proc.wait()
 
 
+def test_a_file_system_without_locks_runs_with_a_warning(monkeypatch, tmp_path) -> None:
+    def no_locks(fd: int, operation: int) -> None:
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    with pytest.warns(UserWarning, match=r"run/lock: the file system does not lock files \(No locks available\)"), \
+            run_lock(tmp_path / "run", "fit"):
+        pass
+
+
 def test_a_held_run_names_its_holder_and_is_free_once_the_holder_is_killed(holder, tmp_path) -> None:
     proc = holder(tmp_path / "run")
-    with pytest.raises(RunInUseError, match=rf"run: the run is in use by pid {proc.pid} on .*`dvo fit`"):
-        with run_lock(tmp_path / "run", "test"):
-            pass
+    with pytest.raises(RunInUseError, match=rf"run: the run is in use by pid {proc.pid} on .*`dvo fit`"), \
+            run_lock(tmp_path / "run", "test"):
+        pass
     proc.send_signal(signal.SIGKILL)  # no clean-up: the kernel releases the lock
     proc.wait()
     with run_lock(tmp_path / "run", "test"):
@@ -58,8 +70,8 @@ def test_dvo_fit_on_a_run_in_use_exits_75_and_writes_nothing(holder, tiny_fit_ar
 
 def test_a_sweep_leaves_a_cell_in_use_to_its_holder_and_runs_the_others(holder, tiny_fit_args, tmp_path,
                                                                         capsys) -> None:
-    grid = tiny_run_file(tmp_path / "grid.yaml", tiny_fit_args,
-                         "name: grid\ngrid:\n  seed_everything: [0, 1]\nlabels:\n  seed_everything: seed\ntest: false\n")
+    body = "name: grid\ngrid:\n  seed_everything: [0, 1]\nlabels:\n  seed_everything: seed\ntest: false\n"
+    grid = tiny_run_file(tmp_path / "grid.yaml", tiny_fit_args, body)
     runs = tmp_path / "runs"
     holder(runs / "grid-seed0")
     assert main(["sweep", str(grid), "--runs-dir", str(runs)]) == 0

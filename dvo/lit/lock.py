@@ -16,6 +16,7 @@ import json
 import os
 import socket
 import time
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -42,6 +43,22 @@ def _holder(fd: int) -> str:
         return "another process"
 
 
+def _take(fd: int, root: Path) -> bool:
+    """Lock `fd`, the lock file of run `root`: True once held, False (with a warning) where the file system has no
+    locks. Raises `RunInUseError` naming the holder."""
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise RunInUseError(f"{root}: the run is in use by {_holder(fd)}; wait for it to end or stop it (SIGTERM "
+                            "saves and stops a `dvo fit`, the same command then resumes), or give this one "
+                            "another --name") from None
+    except OSError as err:  # ENOLCK: run, and say what is not guarded
+        warnings.warn(f"{root / LOCK_NAME}: the file system does not lock files ({err.strerror}); nothing stops "
+                      "a second process on this run", stacklevel=3)
+        return False
+    return True
+
+
 @contextmanager
 def run_lock(root: Path, command: str) -> Iterator[None]:
     """Inside, this process holds run directory `root` (created if need be) for `dvo <command>`.
@@ -50,19 +67,13 @@ def run_lock(root: Path, command: str) -> Iterator[None]:
         RunInUseError: another process holds it; the message names that process.
     """
     root.mkdir(parents=True, exist_ok=True)
-    path = root / LOCK_NAME
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    fd = os.open(root / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
     try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise RunInUseError(f"{root}: the run is in use by {_holder(fd)}; wait for it to end or stop it (SIGTERM "
-                           "saves and stops a `dvo fit`, the same command then resumes), or give this one "
-                           "another --name") from None
-        os.ftruncate(fd, 0)
-        since = time.strftime("%Y-%m-%d %H:%M:%S %Z")
-        os.pwrite(fd, json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "command": command,
-                                  "since": since}).encode() + b"\n", 0)
+        if _take(fd, root):
+            os.ftruncate(fd, 0)
+            who = {"pid": os.getpid(), "host": socket.gethostname(), "command": command,
+                   "since": time.strftime("%Y-%m-%d %H:%M:%S %Z")}
+            os.pwrite(fd, json.dumps(who).encode() + b"\n", 0)
         yield
     finally:
         os.close(fd)  # releases the lock
