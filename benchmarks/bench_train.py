@@ -23,6 +23,7 @@ import statistics
 import tempfile
 import time
 from collections.abc import Iterable, Iterator
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
@@ -82,7 +83,8 @@ class TimedLoader:
             yield batch
 
 
-def _build(runs_dir: Path, name: str) -> _Built:
+def _build(runs_dir: Path, name: str, held: ExitStack) -> _Built:
+    """`dvo fit`'s CLI of run `name`, built; `held` holds the run's lock."""
     args = [
         "fit", "--config", str(ROOT / "conf" / "demo.yaml"), "--runs_dir", str(runs_dir), "--name", name,
         "--wandb", "false", "--data.init_args.root", str(ROOT / "data" / "synthetic"),
@@ -92,7 +94,7 @@ def _build(runs_dir: Path, name: str) -> _Built:
     ]  # fmt: skip
     return _Built(model_class=None, datamodule_class=None, subclass_mode_model=True, subclass_mode_data=True,
                   save_config_callback=RunConfigCallback, save_config_kwargs={"overwrite": True},
-                  auto_configure_optimizers=False, args=args)
+                  auto_configure_optimizers=False, args=args, held=held)
 
 
 def _timed_span(ends: list[float]) -> float:
@@ -130,14 +132,14 @@ def run() -> list[Result]:
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        with tempfile.TemporaryDirectory() as tmp:
-            return _run(Path(tmp))
+        with tempfile.TemporaryDirectory() as tmp, ExitStack() as held:
+            return _run(Path(tmp), held)
     finally:
         torch.set_num_threads(threads)
 
 
-def _run(runs_dir: Path) -> list[Result]:
-    cli = _build(runs_dir, "data-wait")
+def _run(runs_dir: Path, held: ExitStack) -> list[Result]:
+    cli = _build(runs_dir, "data-wait", held)
     cli.datamodule.prepare_data()
     iterator = iter(cli.datamodule.train_dataloader())
     batches = [next(iterator) for _ in range(WARMUP + STEPS)]
@@ -145,7 +147,7 @@ def _run(runs_dir: Path) -> list[Result]:
 
     lightning, plain = [], []
     for repeat in range(REPEATS):
-        built = _build(runs_dir, f"lightning-{repeat}")
+        built = _build(runs_dir, f"lightning-{repeat}", held)
         module = copy.deepcopy(built.model)
         if repeat % 2:
             plain.append(_plain(module, loader))
