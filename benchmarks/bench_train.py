@@ -119,7 +119,7 @@ def _plain(module: VOModule, loader: Iterable[Any]) -> float:
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(step)
             batch = module.augmentation(batch, train=True)
-        loss = module.model_step(batch)["total"]
+        loss = module.model_step(batch)[0]["total"]
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()

@@ -125,3 +125,15 @@ def test_data_prepare_does_not_import_lightning():
             "print('lightning' in sys.modules)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize(("given", "seen"), [(None, "1"), ("0", "0")])
+def test_dvo_puts_torch_tensors_on_huge_pages_unless_told_otherwise(given, seen) -> None:
+    """`dvo` sets THP_MEM_ALLOC_ENABLE before torch starts (a 256x384 training step otherwise spends a third of
+    its time faulting in 4 KiB pages), and keeps a value the user set."""
+    env = {k: v for k, v in os.environ.items() if k != "THP_MEM_ALLOC_ENABLE"}
+    if given is not None:
+        env["THP_MEM_ALLOC_ENABLE"] = given
+    code = "import os, dvo.cli, torch; print(os.environ['THP_MEM_ALLOC_ENABLE'])"
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == seen

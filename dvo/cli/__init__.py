@@ -33,6 +33,12 @@ from typing import Any, TextIO
 
 from dvo.errors import DvoError, UsageError
 
+# PyTorch's CPU tensors of 2 MiB and more on transparent huge pages, unless the environment says otherwise: read
+# once when torch starts, so set before any command imports it (and inherited by the runs a sweep launches).
+# A training step allocates its activations afresh, and on 4 KiB pages the kernel faults in and zeroes each
+# (a third of a 256x384 stage-1 step's time on the CPU; `make bench`'s pages suite; docs/training.md).
+os.environ.setdefault("THP_MEM_ALLOC_ENABLE", "1")
+
 LIGHTNING_COMMANDS = ("fit", "validate", "test", "predict")
 
 COMMANDS: dict[str, str] = {  # name -> one-line summary; the module is dvo.cli.<name, - as _>
