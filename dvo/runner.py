@@ -173,7 +173,8 @@ def forward_sigterm() -> Iterator[None]:
 
 
 def execute(spec: RunSpec) -> RunResults:
-    """Run (or resume) `fit`, then `test`; output goes to `<run>/launch.log`. Returns the results.
+    """Run (or resume) `fit`, then `test`, each unless done already; output goes to `<run>/launch.log`. Returns
+    the results.
 
     Raises:
         RunInUseError: another process holds the run (`dvo.lit.lock`): nothing was run.
@@ -183,8 +184,9 @@ def execute(spec: RunSpec) -> RunResults:
     log = spec.run.root / "launch.log"
     steps = ["fit", "test"] if spec.test else ["fit"]
     with log.open("a") as out:
-        for sub in steps:
-            if sub == "fit" and RunResults.read(spec.run).fit_finished:
+        for sub in steps:  # each step read again: another process may have run it meanwhile (`dvo.lit.lock`)
+            done = RunResults.read(spec.run)
+            if done.fit_finished if sub == "fit" else done.finished(with_test=True):
                 continue
             out.write(f"$ {' '.join(spec.command(sub))}\n")
             out.flush()

@@ -12,9 +12,11 @@ from pathlib import Path
 
 import pytest
 
+from dvo import runner
 from dvo.cli import main
 from dvo.errors import RunInUseError
 from dvo.lit.lock import launches_run, run_lock
+from dvo.runner import RunSpec
 from tests.conftest import tiny_run_file
 
 HOLD = "from pathlib import Path; import sys, time; from dvo.lit.lock import run_lock\n" \
@@ -80,6 +82,21 @@ def test_a_sweep_leaves_a_cell_in_use_to_its_holder_and_runs_the_others(holder, 
     assert "1 cells run in another process, left to it: grid-seed0" in out
     assert json.loads((runs / "grid-seed1" / "results.json").read_text())["fit"]["status"] == "finished"
     assert not (runs / "grid-seed0" / "results.json").exists()
+
+
+def test_a_cell_another_process_finished_meanwhile_is_not_run_again(monkeypatch, tmp_path) -> None:
+    """Two launches of one sweep each list the unfinished cells when they start; by the time one reaches a
+    cell, the other may have trained and tested it: neither step runs again (a test only after its fit)."""
+    launched = []
+    monkeypatch.setattr(runner, "_call", lambda command, out: launched.append(command[3]) or 0)
+    spec = RunSpec(name="cell", configs=[], runs_dir=str(tmp_path))
+    spec.run.root.mkdir()
+    spec.run.results.write_text(json.dumps({"fit": {"status": "finished"}}))
+    runner.execute(spec)
+    assert launched == ["test"]
+    spec.run.results.write_text(json.dumps({"fit": {"status": "finished"}, "test": {"test/rpe_trans": 0.3}}))
+    runner.execute(spec)
+    assert launched == ["test"]
 
 
 @pytest.mark.parametrize(("variable", "value", "holds"), [
