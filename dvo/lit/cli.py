@@ -77,15 +77,13 @@ class DvoCLI(LightningCLI):
         parser.add_argument("--monitor", type=str, default="val/t_rel", help="metric of best.ckpt (lower is better)")
 
     def parse_arguments(self, parser: LightningArgumentParser, args: Any) -> None:
-        """Parse, find the run directory and hold it (`dvo.lit.lock`), resolve `--ckpt_path last`, and check the
-        checkpoint given before LightningCLI reads its hyper-parameters (`dvo.lit.resume`)."""
+        """Parse, find the run directory, resolve `--ckpt_path last`, and check the checkpoint given before
+        LightningCLI reads its hyper-parameters (`dvo.lit.resume`)."""
         super().parse_arguments(parser, args)
         subcommand = self.config["subcommand"]
         cfg = self.config[subcommand]
         files = [str(p) for p in (cfg.get("config") or [])]
         self.run = RunDir(Path(cfg.runs_dir) / (cfg.name or run_name(values(cfg), files)))
-        if launches_run():
-            self.held.enter_context(run_lock(self.run.root, subcommand))
         if cfg.get("ckpt_path") == "last":
             if not self.run.last_checkpoint.is_file():
                 raise DataError(f"--ckpt_path last: {self.run.last_checkpoint} does not exist")
@@ -121,7 +119,11 @@ class DvoCLI(LightningCLI):
         return advice + "relaunch to train the run from the start"
 
     def instantiate_trainer(self, **kwargs: Any) -> Trainer:
-        """The Trainer of the parsed options, with the run directory's loggers, checkpoints and results."""
+        """The Trainer of the parsed options, with the run directory's loggers, checkpoints and results; from
+        here on the run directory is written, so it is held first (`dvo.lit.lock`: options, checkpoints and data
+        that fail their checks leave nothing behind)."""
+        if launches_run():
+            self.held.enter_context(run_lock(self.run.root, self.subcommand))
         trainer = self.config_init[self.subcommand]["trainer"]  # the parsed options, classes instantiated
         cfg = self.config[self.subcommand]
         given = trainer.get("callbacks") or []
