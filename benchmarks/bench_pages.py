@@ -2,9 +2,10 @@
 sets unless the environment does) against without: step time and minor page faults per step.
 
 A training step allocates its activations and gradients afresh (PyTorch's CPU allocator keeps nothing), and
-glibc hands out each block of 32 MiB or more as new pages that the kernel must fault in and zero, 4 KiB at a
-time. With `THP_MEM_ALLOC_ENABLE=1` PyTorch aligns blocks of 2 MiB and more to 2 MiB and asks for huge pages
-(`madvise`), which the kernel faults in 2 MiB at a time. The variable is read once when torch starts, so each
+glibc takes each large block (above its mmap threshold, which adapts up to 32 MiB) from the kernel and gives it
+back, so its pages come new every step: the kernel faults them in and zeroes them, 4 KiB at a time. With
+`THP_MEM_ALLOC_ENABLE=1` PyTorch aligns blocks of 2 MiB and more to 2 MiB and asks for huge pages (`madvise`),
+which the kernel faults in 2 MiB at a time. The variable is read once when torch starts, so each
 setting runs in its own process (`python -m benchmarks.bench_pages CASE`), the two alternating which goes
 first; one thread each; the ratio is the median of the per-repeat ratios of the median step times.
 
