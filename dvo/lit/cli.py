@@ -123,7 +123,7 @@ class DvoCLI(LightningCLI):
         here on the run directory is written, so it is held first (`dvo.lit.lock`: options, checkpoints and data
         that fail their checks leave nothing behind)."""
         if launches_run():
-            self.held.enter_context(run_lock(self.run.root, self.subcommand))
+            self.held.enter_context(run_lock(self.run.root, self.config["subcommand"]))
         trainer = self.config_init[self.subcommand]["trainer"]  # the parsed options, classes instantiated
         cfg = self.config[self.subcommand]
         given = trainer.get("callbacks") or []
