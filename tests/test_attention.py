@@ -91,3 +91,22 @@ def test_temperature_sharpens_alpha() -> None:
     assert learned.temperature().item() == pytest.approx(0.5)
     with pytest.raises(ConfigError, match="attention_temperature must be > 0"):
         Refining(4, 8, temperature=0.0)
+
+
+def test_centred_similarity_selects_among_nearly_parallel_slots() -> None:
+    """Slots that share one large direction: the paper's cosine sees them alike, the centred one tells them apart."""
+    from dvo.model.refining import AttentionSimilarity, attention_entropy, temporal_attention
+
+    torch.manual_seed(0)
+    common = 20 * torch.randn(1, 1, 4, 1, 3)
+    slots = common + torch.randn(1, 5, 4, 1, 3)
+    valid = torch.tensor([[True, True, True, True, False]])
+    G = slots[:, 2] + 0.1 * torch.randn(1, 4, 1, 3)  # nearest to slot 2
+    paper = temporal_attention(G, slots, valid, 0.1)
+    centred = temporal_attention(G, slots, valid, 0.1, AttentionSimilarity.CENTRED)
+    uniform = attention_entropy(paper)[1]
+    assert attention_entropy(paper)[0] > 0.95 * uniform  # nearly uniform even at tau = 0.1
+    assert centred.argmax().item() == 2 and centred[0, 2] > 0.9 and centred[0, 4] == 0
+    one = temporal_attention(G, slots, torch.tensor([[True, False, False, False, False]]), 0.1,
+                             AttentionSimilarity.CENTRED)
+    assert torch.equal(one, torch.tensor([[1.0, 0, 0, 0, 0]]))  # a lone slot: weight 1, no NaN

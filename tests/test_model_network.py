@@ -43,10 +43,11 @@ def test_shapes(mode: str, T: int, H: int, W: int) -> None:
         assert (out.alpha * empty[:, None]).abs().sum() == 0
 
 
-def test_gradients_reach_every_parameter_in_full_mode() -> None:
+@pytest.mark.parametrize("similarity", ["cosine", "centred"])
+def test_gradients_reach_every_parameter_in_full_mode(similarity: str) -> None:
     torch.manual_seed(0)
     model = AdaptiveMemoryVO(mode="full", width=TINY, batch_norm=True, attention_temperature=0.2,
-                             learn_temperature=True)
+                             learn_temperature=True, attention_similarity=similarity)
     out = model(torch.rand(2, 5, 3, 64, 64), motion_straight(2, 4, 0.7))
     (out.rel_vec.sum() + out.abs_vec.sum()).backward()
     silent = [n for n, p in model.named_parameters() if p.grad is None or not p.grad.abs().sum() > 0]
@@ -66,7 +67,8 @@ def test_no_temporal_is_full_path_with_uniform_alpha(monkeypatch: pytest.MonkeyP
     images, motion = torch.rand(1, 7, 3, 64, 64), motion_straight(1, 6, 0.3)
     reference = full(images, motion)
     monkeypatch.setattr(
-        refining_module, "temporal_attention", lambda G, slots, valid, tau: refining_module.uniform_attention(valid)
+        refining_module, "temporal_attention",
+        lambda G, slots, valid, tau, similarity: refining_module.uniform_attention(valid),
     )
     forced, out = full(images, motion), ablated(images, motion)
     torch.testing.assert_close(out.abs_vec, forced.abs_vec)
@@ -110,7 +112,7 @@ def test_memory_motion_pred_ignores_given_motion() -> None:
 
 @pytest.mark.parametrize(
     "kwargs", [{"mode": "bogus"}, {"memory_rule": "xor"}, {"memory_motion": "x"}, {"width": 0}, {"beta_norm": "x"},
-               {"head_grid": [2]}, {"head_grid": [0, 3]}]
+               {"head_grid": [2]}, {"head_grid": [0, 3]}, {"attention_similarity": "dot"}]
 )
 def test_bad_options(kwargs: dict) -> None:
     with pytest.raises(ConfigError):

@@ -23,7 +23,7 @@ from dvo.geometry import integrate, pose_from_vec, vec_from_pose
 from dvo.model.encoder import FlowNetEncoder, load_flownet_weights
 from dvo.model.layers import scaled
 from dvo.model.memory import Rule, remember, select
-from dvo.model.refining import BetaNorm, FirstGuidance, Refining
+from dvo.model.refining import AttentionSimilarity, BetaNorm, FirstGuidance, Refining
 from dvo.model.standardize import PoseStats
 from dvo.model.tracking import HeadNorm, Tracking
 
@@ -116,6 +116,8 @@ class AdaptiveMemoryVO(nn.Module):
         refining_output: "absolute" | "residual", see `RefiningOutput`.
         attention_temperature: tau of the temporal attention, alpha = softmax(cos / tau); 1 is the paper's.
         learn_temperature: learn tau (from `attention_temperature`), see `dvo.model.refining.AttentionTemperature`.
+        attention_similarity: "cosine" (the paper's) | "centred", S of the temporal attention, see
+            `dvo.model.refining.AttentionSimilarity`.
         head_norm: "none" | "layer" | "batch", the normalisation of the SE(3) heads' pooled features, see
             `dvo.model.tracking.HeadNorm`.
         head_grid: [gh, gw], the SE(3) heads pool into gh x gw cells and see where each feature is; None
@@ -143,6 +145,7 @@ class AdaptiveMemoryVO(nn.Module):
         refining_output: str = "absolute",
         attention_temperature: float = 1.0,
         learn_temperature: bool = False,
+        attention_similarity: str = "cosine",
         encoder_weights: str | None = None,
     ) -> None:
         super().__init__()
@@ -179,6 +182,7 @@ class AdaptiveMemoryVO(nn.Module):
                 batch_norm=batch_norm,
                 temperature=attention_temperature,
                 learn_temperature=learn_temperature,
+                similarity=choice(AttentionSimilarity, attention_similarity, "attention_similarity"),
             )
 
     def encode(self, images: torch.Tensor) -> torch.Tensor:

@@ -51,6 +51,19 @@ class BetaNorm(str, Enum):
     COSINE = "cosine"
 
 
+class AttentionSimilarity(str, Enum):
+    """S of the temporal attention: the paper's cosine, or the cosine after removing the memory's mean.
+
+    `cosine` (the paper's): S(G, m_i) = cos(G, m_i). Tracking's hidden states of one window point in nearly
+    the same direction, so these similarities hardly differ between slots and alpha stays uniform at any
+    temperature (docs/results.md). `centred` (an option): S = cos(G - mean, m_i - mean), the mean over the
+    filled slots, so only what tells the slots apart is compared.
+    """
+
+    COSINE = "cosine"
+    CENTRED = "centred"
+
+
 class FirstGuidance(str, Enum):
     """The guidance of the first Refining step."""
 
@@ -59,19 +72,26 @@ class FirstGuidance(str, Enum):
 
 
 def temporal_attention(G: torch.Tensor, slots: torch.Tensor, valid: torch.Tensor,
-                       temperature: float | torch.Tensor = 1.0) -> torch.Tensor:
-    """alpha_i = softmax over the filled slots of cos(G, m_i) / temperature, both flattened over (C, h, w).
+                       temperature: float | torch.Tensor = 1.0,
+                       similarity: AttentionSimilarity = AttentionSimilarity.COSINE) -> torch.Tensor:
+    """alpha_i = softmax over the filled slots of S(G, m_i) / temperature, both flattened over (C, h, w).
 
     Args:
         G: (B, C, h, w) guidance.
         slots: (B, N, C, h, w).
         valid: (B, N) bool, at least one True per sample.
         temperature: > 0; 1 is the paper's softmax of the similarities (see `AttentionTemperature`).
+        similarity: S, see `AttentionSimilarity` (`cosine` is the paper's).
 
     Returns:
         (B, N), zero on empty slots.
     """
-    w = F.cosine_similarity(G.flatten(1)[:, None], slots.flatten(2), dim=-1, eps=COSINE_EPS) / temperature
+    g, m = G.flatten(1)[:, None], slots.flatten(2)
+    if similarity is AttentionSimilarity.CENTRED:
+        mask = valid[..., None].to(m.dtype)
+        mean = (m * mask).sum(1, keepdim=True) / mask.sum(1, keepdim=True).clamp_min(1)
+        g, m = g - mean, m - mean
+    w = F.cosine_similarity(g, m, dim=-1, eps=COSINE_EPS) / temperature
     return w.masked_fill(~valid, float("-inf")).softmax(-1)
 
 
@@ -153,6 +173,7 @@ class Refining(nn.Module):
         head_grid: pooling cells of the SE(3) head, see `dvo.model.tracking.SE3Head`.
         batch_norm: batch normalisation in the two fusion convs (the network's `batch_norm`).
         temperature: tau of the temporal attention (1 = the paper's); learn_temperature: learn it.
+        similarity: S of the temporal attention, see `AttentionSimilarity`.
     """
 
     def __init__(
@@ -168,10 +189,12 @@ class Refining(nn.Module):
         batch_norm: bool = False,
         temperature: float = 1.0,
         learn_temperature: bool = False,
+        similarity: AttentionSimilarity | str = AttentionSimilarity.COSINE,
     ) -> None:
         super().__init__()
         self.temporal, self.spatial = temporal, spatial
         self.temperature = AttentionTemperature(temperature, learn_temperature)
+        self.similarity = AttentionSimilarity(similarity)
         self.beta_norm, self.first_guidance = BetaNorm(beta_norm), FirstGuidance(first_guidance)
         self.fuse = nn.Sequential(conv(2 * channels, channels, batch_norm=batch_norm),
                                   conv(channels, channels, batch_norm=batch_norm))
@@ -196,7 +219,7 @@ class Refining(nn.Module):
         state, poses, alphas, betas = None, [], [], []
         for X_t in X.unbind(1):
             if self.temporal:
-                alpha = temporal_attention(G, memory.slots, memory.valid, self.temperature())
+                alpha = temporal_attention(G, memory.slots, memory.valid, self.temperature(), self.similarity)
             else:
                 alpha = uniform_attention(memory.valid).to(memory.slots.dtype)
             if self.spatial:
