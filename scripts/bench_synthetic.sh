@@ -27,7 +27,8 @@ kitti() {
   # Stage 1 (Tracking on random pairs): one run, the start of every stage-2 cell.
   $DVO sweep conf/sweeps/evidence_pairs.yaml --runs-dir runs
   # Stage 2 sweeps from stage 1's weights, two cells at a time (one thread each).
-  for sweep in evidence_ablation evidence_seq_len evidence_temperature evidence_similarity; do
+  for sweep in evidence_ablation evidence_seq_len evidence_temperature evidence_similarity \
+               evidence_tracking_local; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs --jobs 2
   done
   # The untrained network on the same test sequences (the statistics fitted, the weights at initialisation).
@@ -156,6 +157,7 @@ textureless() {
 # runs/evidence{,_tum}_untrained/results.json.
 report() {
   $DVO report runs/evidence_ablation runs/evidence_seq_len runs/evidence_temperature runs/evidence_similarity \
+    runs/evidence_tracking_local \
     --baseline runs/baseline/evidence --plot-seed 0 --out docs/results
   $DVO report runs/textureless-* --baseline runs/baseline/textureless --out docs/results/textureless
 }
