@@ -31,9 +31,19 @@ kitti() {
                evidence_tracking_local; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs --jobs 2
   done
+  interventions
   # The untrained network on the same test sequences (the statistics fitted, the weights at initialisation).
   [ -f runs/evidence_untrained/results.json ] || $DVO test "${KITTI[@]}" --name evidence_untrained \
     --runs_dir runs --wandb false
+}
+
+interventions() {  # what the memory and Refining change at test time, in every cell that has them
+  [ -f runs/interventions.json ] && return
+  local ckpts=()
+  for run in runs/evidence_ablation-{no_temporal,no_spatial,full}-seed? runs/evidence_{temperature,similarity}-seed?; do
+    ckpts+=(--ckpt "$run/checkpoints/last.ckpt")
+  done
+  $PYTHON scripts/interventions.py "${ckpts[@]}" --out runs/interventions.json
 }
 
 tum() {
