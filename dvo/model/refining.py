@@ -55,8 +55,8 @@ class AttentionSimilarity(str, Enum):
     """S of the temporal attention: the paper's cosine, or the cosine after removing the memory's mean.
 
     `cosine` (the paper's): S(G, m_i) = cos(G, m_i). Tracking's hidden states of one window point in nearly
-    the same direction, so these similarities hardly differ between slots and alpha stays uniform at any
-    temperature (docs/results.md). `centred` (an option): S = cos(G - mean, m_i - mean), the mean over the
+    the same direction, so these similarities hardly differ between slots and alpha stays uniform even at
+    tau = 0.1 (docs/results.md). `centred` (an option): S = cos(G - mean, m_i - mean), the mean over the
     filled slots, so only what tells the slots apart is compared.
     """
 
