@@ -1,6 +1,7 @@
 """What a trained network's memory and Refining change at test time: its run's test set scored as it is and
-with each intervention of `dvo.model.interventions` (alpha uniform, the memory zeroed, Refining's correction
-removed), the weights fixed (docs/results.md, "What the memory changes at test time").
+with each intervention of `dvo.model.interventions` that applies (alpha uniform, the memory zeroed, Refining's
+correction removed where its output is residual), the weights fixed (docs/results.md, "What the memory
+changes at test time").
 
     .venv/bin/python scripts/interventions.py --ckpt runs/evidence_similarity-seed0/checkpoints/last.ckpt \
         [--ckpt ...] [--out interventions.json]
@@ -19,7 +20,7 @@ from pathlib import Path
 import lightning as L
 
 from dvo.inference import instantiate, load_module, run_config, without_initial_weights
-from dvo.model.interventions import Intervention, intervene
+from dvo.model.interventions import applicable, intervene
 
 METRICS = ("test/t_rel", "test/r_rel", "test/rpe_trans", "test/rpe_rot", "test/speed_corr", "test/yaw_corr")
 
@@ -35,7 +36,7 @@ def score(ckpt: Path) -> dict[str, dict[str, float]]:
         return {key: float(results[key]) for key in METRICS if key in results}
 
     scores = {"none": test()}
-    for intervention in Intervention:
+    for intervention in applicable(module.network):
         with intervene(module.network, intervention):
             scores[intervention.value] = test()
     return scores

@@ -6,7 +6,7 @@ import torch
 from dvo.errors import ConfigError
 from dvo.geometry import integrate
 from dvo.model import AdaptiveMemoryVO
-from dvo.model.interventions import Intervention, intervene
+from dvo.model.interventions import Intervention, applicable, intervene
 from dvo.model.refining import uniform_attention
 
 TINY = 1 / 16
@@ -41,6 +41,9 @@ def test_each_intervention_changes_what_it_names_and_only_inside(network: Adapti
 
 
 def test_interventions_need_a_refining_they_apply_to() -> None:
+    assert applicable(AdaptiveMemoryVO(mode="tracking", width=TINY)) == []
+    assert applicable(AdaptiveMemoryVO(width=TINY)) == [Intervention.UNIFORM, Intervention.ZEROED]
+    assert applicable(AdaptiveMemoryVO(width=TINY, refining_output="residual")) == list(Intervention)
     with pytest.raises(ConfigError, match="no Refining"), intervene(AdaptiveMemoryVO(mode="tracking", width=TINY),
                                                                      "uniform"):
         pass

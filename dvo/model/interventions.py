@@ -41,6 +41,14 @@ def _no_correction(_: torch.nn.Module, args: tuple[Any, ...],
     return torch.zeros_like(out[0]), *out[1:]
 
 
+def applicable(network: AdaptiveMemoryVO) -> list[Intervention]:
+    """The interventions `network` allows (none for `tracking`; `no_correction` only on a residual output)."""
+    if network.mode is Mode.TRACKING:
+        return []
+    return [i for i in Intervention
+            if i is not Intervention.NO_CORRECTION or network.refining_output is RefiningOutput.RESIDUAL]
+
+
 @contextlib.contextmanager
 def intervene(network: AdaptiveMemoryVO, intervention: Intervention | str) -> Iterator[None]:
     """Inside, `network` runs with `intervention`; on leaving it is as before.
@@ -52,7 +60,7 @@ def intervene(network: AdaptiveMemoryVO, intervention: Intervention | str) -> It
     intervention = Intervention(intervention)
     if network.mode is Mode.TRACKING:
         raise ConfigError("a tracking-mode network has no Refining to intervene on")
-    if intervention is Intervention.NO_CORRECTION and network.refining_output is not RefiningOutput.RESIDUAL:
+    if intervention not in applicable(network):
         raise ConfigError("no_correction needs refining_output: residual (an absolute output has no correction)")
     refining = network.refining
     temporal, handle = refining.temporal, None
