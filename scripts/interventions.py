@@ -4,11 +4,12 @@ correction removed where its output is residual), the weights fixed (docs/result
 changes at test time").
 
     .venv/bin/python scripts/interventions.py --ckpt runs/evidence_similarity-seed0/checkpoints/last.ckpt \
-        [--ckpt ...] [--out interventions.json]
+        [--ckpt ...] [--split train] [--out interventions.json]
 
 Each line gives the run's test metrics (t_rel, r_rel, RPE, speed and yaw-rate correlation; those its
-dataset has) and each intervention's change of them. `dvo test` cannot do this: it refuses options that
-differ from the checkpoint's.
+dataset has) and each intervention's change of them. `--split train` scores the training sequences instead
+(whole sequences, no augmentation): whether a part that changes nothing on the test set learned anything at
+all. `dvo test` cannot do this: it refuses options that differ from the checkpoint's.
 """
 
 from __future__ import annotations
@@ -19,20 +20,23 @@ from pathlib import Path
 
 import lightning as L
 
+from dvo.data.datamodules import sequence_loader
 from dvo.inference import instantiate, load_module, run_config, without_initial_weights
 from dvo.model.interventions import applicable, intervene
 
 METRICS = ("test/t_rel", "test/r_rel", "test/rpe_trans", "test/rpe_rot", "test/speed_corr", "test/yaw_corr")
 
 
-def score(ckpt: Path) -> dict[str, dict[str, float]]:
-    """{"none" | intervention: {metric: value}} on the run's test set."""
+def score(ckpt: Path, split: str = "test") -> dict[str, dict[str, float]]:
+    """{"none" | intervention: {metric: value}} on the run's sequences of `split` ("test", "val" or "train")."""
     module = load_module(ckpt)
     data = instantiate(without_initial_weights(run_config(ckpt)), "data", L.LightningDataModule)
+    data.prepare_data()
+    loader = sequence_loader(data.sequences(split), num_workers=0)
     trainer = L.Trainer(logger=False, enable_progress_bar=False, enable_checkpointing=False, enable_model_summary=False)
 
     def test() -> dict[str, float]:
-        results = trainer.test(module, datamodule=data, verbose=False)[0]
+        results = trainer.test(module, dataloaders=loader, verbose=False)[0]
         return {key: float(results[key]) for key in METRICS if key in results}
 
     scores = {"none": test()}
@@ -45,11 +49,13 @@ def score(ckpt: Path) -> dict[str, dict[str, float]]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--ckpt", type=Path, action="append", required=True, help="checkpoint of `dvo fit`")
+    parser.add_argument("--split", choices=("test", "val", "train"), default="test",
+                        help="the run's sequences to score (default: test)")
     parser.add_argument("--out", type=Path, help="write every score here as JSON")
     args = parser.parse_args()
     everything = {}
     for ckpt in args.ckpt:
-        scores = everything[str(ckpt)] = score(ckpt)
+        scores = everything[str(ckpt)] = score(ckpt, args.split)
         base = scores["none"]
         changes = "; ".join(
             f"{name}: " + ", ".join(f"{key[5:]} {values[key] - base[key]:+.4f}" for key in base)
