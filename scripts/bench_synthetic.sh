@@ -28,7 +28,8 @@ kitti() {
   $DVO sweep conf/sweeps/evidence_pairs.yaml --runs-dir runs
   # Stage 2 sweeps from stage 1's weights, two cells at a time (one thread each).
   for sweep in evidence_ablation evidence_seq_len evidence_temperature evidence_similarity \
-               evidence_tracking_local evidence_ablation_absolute; do
+               evidence_tracking_local evidence_ablation_absolute evidence_stage2_long \
+               evidence_stage2_long_absolute; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs --jobs 2
   done
   interventions
@@ -41,7 +42,8 @@ interventions() {  # what the memory and Refining change at test time, in every 
   [ -f runs/interventions.json ] && return
   local ckpts=()
   for run in runs/evidence_ablation{,_absolute}-{no_temporal,no_spatial,full}-seed? \
-             runs/evidence_{temperature,similarity}-seed?; do
+             runs/evidence_{temperature,similarity}-seed? runs/evidence_stage2_long-full-seed0 \
+             runs/evidence_stage2_long_absolute-seed0; do
     ckpts+=(--ckpt "$run/checkpoints/last.ckpt")
   done
   $PYTHON scripts/interventions.py "${ckpts[@]}" --out runs/interventions.json
@@ -168,7 +170,7 @@ textureless() {
 # runs/evidence{,_tum}_untrained/results.json.
 report() {
   $DVO report runs/evidence_ablation runs/evidence_seq_len runs/evidence_temperature runs/evidence_similarity \
-    runs/evidence_tracking_local runs/evidence_ablation_absolute \
+    runs/evidence_tracking_local runs/evidence_ablation_absolute runs/evidence_stage2_long{,_absolute} \
     --baseline runs/baseline/evidence --plot-seed 0 --out docs/results
   $DVO report runs/textureless-* --baseline runs/baseline/textureless --out docs/results/textureless
 }
