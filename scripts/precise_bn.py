@@ -1,12 +1,12 @@
 """A trained run's test set scored with its checkpoint's BatchNorm statistics and with them recomputed over many
-training batches (`dvo.model.batchnorm`), the weights fixed (docs/results.md, "BatchNorm statistics: where the
-checkpoint noise comes from").
+training batches (`dvo.lit.precise_bn`, what `dvo fit --precise_bn_batches N` does at the end of training), the
+weights fixed (docs/results.md, "BatchNorm statistics: where the checkpoint noise comes from").
 
     .venv/bin/python scripts/precise_bn.py --ckpt runs/evidence_ablation-full-seed0/checkpoints/last.ckpt \
         [--ckpt ...] [--batches 100] [--no-mirror] [--save] [--out precise_bn.json]
 
-The batches are the run's own training windows, augmented as in training (seeded: the same batches every
-time); where the run trained with flips, each batch is used as is and mirrored (flip-balanced statistics: with
+The batches are the run's own first training windows, augmented as in training (seeded with the run's seed, or
+`--seed`: the same batches every time, those `dvo fit --precise_bn_batches` uses); where the run trained with flips, each batch is used as is and mirrored (flip-balanced statistics: with
 plain batches the share of mirrored windows among them biases the predicted yaw rate, and the same weights
 gave t_rel 6.3 or 11.5 from two draws of 100 batches; flip-balanced 6.2-7.2 over three draws). `--save` writes
 the recomputed checkpoint beside the original as `precise_bn.ckpt` (atomically), which `dvo test --ckpt_path`
@@ -16,41 +16,27 @@ reads like any other.
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
-from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Any
 
 import lightning as L
 import torch
 
 from dvo.checkpoint import atomic_torch_save
-from dvo.data.augment import flip_window
 from dvo.inference import instantiate, load_module, run_config, without_initial_weights
-from dvo.lit.vo_module import VOModule
-from dvo.model.batchnorm import recalibrate_batchnorm
+from dvo.lit.precise_bn import recalibrate
 
 METRICS = ("test/t_rel", "test/r_rel", "test/rpe_trans", "test/rpe_rot", "test/speed_corr", "test/yaw_corr")
 
 
-def calibration_batches(module: VOModule, loader: Iterable[dict[str, Any]], mirror: bool) -> Iterator[dict[str, Any]]:
-    """The training batches augmented as in training; with `mirror`, each one as is and then mirrored."""
-    for batch in loader:
-        batch = module.augmentation(batch, train=True)
-        if not mirror:
-            yield batch
-            continue
-        windows = batch["images"].shape[0]
-        for flipped in (False, True):
-            yield flip_window(batch, torch.full((windows,), flipped, device=batch["images"].device))
-
-
-def score(ckpt: Path, batches: int, mirror: bool | None, save: bool, seed: int = 0) -> dict[str, dict[str, float]]:
+def score(ckpt: Path, batches: int, mirror: bool | None, save: bool, seed: int | None = None
+          ) -> dict[str, dict[str, float]]:
     """{"saved" | "precise": {metric: value}} on the run's test set; with `save`, also write the checkpoint.
-    `mirror` None: mirror where the run's augmentation flips."""
+    `mirror` None: mirror where the run's augmentation flips. `seed` None: the run's `seed_everything`, which
+    orders its training windows and draws their augmentation, as `dvo fit --precise_bn_batches` does."""
     module = load_module(ckpt)
-    data = instantiate(without_initial_weights(run_config(ckpt)), "data", L.LightningDataModule)
+    config = run_config(ckpt)
+    data = instantiate(without_initial_weights(config), "data", L.LightningDataModule)
     data.prepare_data()
     trainer = L.Trainer(logger=False, enable_progress_bar=False, enable_checkpointing=False, enable_model_summary=False)
 
@@ -60,12 +46,9 @@ def score(ckpt: Path, batches: int, mirror: bool | None, save: bool, seed: int =
 
     scores = {"saved": test()}
 
-    if mirror is None:
-        mirror = module.augmentation.flip_p > 0
-    with torch.random.fork_rng():
-        torch.manual_seed(seed)
-        loader = itertools.islice(data.train_dataloader(), batches)
-        recalibrate_batchnorm(module.network, module.model_step, calibration_batches(module, loader, mirror))
+    seed = int(config.get("seed_everything") or 0) if seed is None else seed
+    torch.manual_seed(seed)  # the order of the training windows (`EpochSampler` reads torch's initial seed)
+    recalibrate(module, data.train_dataloader(), batches, mirror, seed)
     scores["precise"] = test()
     if save:
         checkpoint = torch.load(ckpt, map_location="cpu", weights_only=False)
@@ -80,12 +63,13 @@ def main() -> None:
     parser.add_argument("--batches", type=int, default=100, help="training batches to average over (default 100)")
     parser.add_argument("--no-mirror", dest="mirror", action="store_false", default=None,
                         help="plain batches only (default: each batch also mirrored where the run trained with flips)")
+    parser.add_argument("--seed", type=int, help="orders the batches and draws their augmentation (default: the run's)")
     parser.add_argument("--save", action="store_true", help="write <checkpoints>/precise_bn.ckpt")
     parser.add_argument("--out", type=Path, help="write every score here as JSON")
     args = parser.parse_args()
     everything = {}
     for ckpt in args.ckpt:
-        scores = everything[str(ckpt)] = score(ckpt, args.batches, args.mirror, args.save)
+        scores = everything[str(ckpt)] = score(ckpt, args.batches, args.mirror, args.save, args.seed)
         print(f"{ckpt}: " + "; ".join(f"{name}: " + ", ".join(f"{key[5:]} {value:.3f}" for key, value in values.items())
                                        for name, values in scores.items()))
     if args.out:

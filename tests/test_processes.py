@@ -87,6 +87,37 @@ def test_ddp_two_processes_metric_equals_single_process(tiny_fit_args, launcher,
             assert ddp_val[key] == pytest.approx(single_val[key], rel=1e-5), key
 
 
+def test_ddp_precise_batchnorm_averages_each_ranks_statistics(tiny_fit_args, monkeypatch):
+    """`--precise_bn_batches` under 2-process DDP: the final statistics are the mean over the ranks of each rank's
+    recalibration on its own shard of the training windows, recomputed here one rank at a time."""
+    import lightning as L
+
+    import dvo.data.resumable
+    from dvo.inference import instantiate, load_module, run_config, without_initial_weights
+    from dvo.lit.precise_bn import recalibrate
+
+    ddp = ["--data.init_args.val_count", "2", "--trainer.max_steps", "2", "--trainer.val_check_interval", "2",
+           "--precise_bn_batches", "2",
+           "--model.init_args.network.init_args.batch_norm", "true"]
+    fit = _dvo(["fit", *tiny_fit_args, *ddp, "--name", "ddp_bn", "--trainer.strategy", "ddp", "--trainer.devices",
+                "2"], timeout=300)
+    assert fit.returncode == 0, fit.stderr[-3000:]
+    ckpt = _runs(tiny_fit_args) / "ddp_bn" / "checkpoints" / "last.ckpt"
+    saved = torch.load(ckpt, map_location="cpu", weights_only=True)["state_dict"]
+    data = instantiate(without_initial_weights(run_config(ckpt)), "data", L.LightningDataModule)
+    per_rank = []
+    torch.manual_seed(0)  # conf/demo.yaml's seed_everything, which orders the training windows
+    for rank in (0, 1):
+        monkeypatch.setattr(dvo.data.resumable, "_rank_world", lambda rank=rank: (rank, 2))
+        module = load_module(ckpt)
+        recalibrate(module, data.train_dataloader(), 2, seed=0)
+        per_rank.append(module.state_dict())
+    stats = [k for k in saved if k.endswith(("running_mean", "running_var"))]
+    assert stats and not torch.allclose(per_rank[0][stats[0]], per_rank[1][stats[0]])  # the shards differ
+    for key in stats:
+        torch.testing.assert_close(saved[key], (per_rank[0][key] + per_rank[1][key]) / 2, msg=key)
+
+
 def test_sweep_completes_is_interrupted_and_resumes(tiny_fit_args, tmp_path):
     sweep = tiny_run_file(tmp_path / "grid.yaml", tiny_fit_args, GRID_2X2)
     runs = tmp_path / "sweep-runs"

@@ -42,6 +42,11 @@ def _split_metrics(trainer: L.Trainer, prefix: str) -> dict[str, float]:
     return out
 
 
+def fit_finished(trainer: L.Trainer) -> bool:
+    """`fit` trained every step it was given (not interrupted, `max_steps` reached or not set)."""
+    return not trainer.interrupted and (trainer.max_steps < 0 or trainer.global_step >= trainer.max_steps)
+
+
 class LastCheckpoint(L.Callback):
     """`last.ckpt` every `every_n_steps` training steps, when training ends, and on Ctrl+C (atomic, via the
     trainer's checkpoint IO). A NaN loss raises before the step is counted, so the file always holds good
@@ -159,7 +164,7 @@ class ResultsCallback(L.Callback):
         write_json(path, results)
 
     def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
-        finished = not trainer.interrupted and (trainer.max_steps < 0 or trainer.global_step >= trainer.max_steps)
+        finished = fit_finished(trainer)
 
         def values(previous: dict[str, Any]) -> dict[str, Any]:
             # A relaunch of a finished run validates nothing: it keeps what the earlier launches measured.

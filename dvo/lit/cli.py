@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from jsonargparse import Namespace
+from jsonargparse.typing import NonNegativeInt
 from lightning.pytorch import Trainer
 from lightning.pytorch.callbacks import Callback, ModelCheckpoint, ProgressBar
 from lightning.pytorch.cli import LightningArgumentParser, LightningCLI, SaveConfigCallback
@@ -32,6 +33,7 @@ from dvo.errors import DataError
 from dvo.lit.callbacks import LastCheckpoint, ResultsCallback, StepProgressBar
 from dvo.lit.checkpoint_io import AtomicCheckpointIO
 from dvo.lit.lock import launches_run, run_lock
+from dvo.lit.precise_bn import PreciseBatchNorm
 from dvo.lit.resume import DATA_CONFIG_KEY, check_start, plain
 from dvo.lit.run import RunDir, run_name
 
@@ -75,6 +77,9 @@ class DvoCLI(LightningCLI):
         parser.add_argument("--wandb", type=bool, default=True, help="Log to wandb (offline unless WANDB_MODE)")
         parser.add_argument("--save_every_n_steps", type=int, default=200, help="last.ckpt interval in steps")
         parser.add_argument("--monitor", type=str, default="val/t_rel", help="metric of best.ckpt (lower is better)")
+        parser.add_argument("--precise_bn_batches", type=NonNegativeInt, default=0,
+                            help="fit: recompute the BatchNorm statistics of the final last.ckpt over this many "
+                                 "training batches, flip-balanced (dvo.lit.precise_bn; 0: keep the running ones)")
 
     def parse_arguments(self, parser: LightningArgumentParser, args: Any) -> None:
         """Parse, find the run directory, resolve `--ckpt_path last`, and check the checkpoint given before
@@ -127,7 +132,8 @@ class DvoCLI(LightningCLI):
         trainer = self.config_init[self.subcommand]["trainer"]  # the parsed options, classes instantiated
         cfg = self.config[self.subcommand]
         given = trainer.get("callbacks") or []
-        callbacks = [*(given if isinstance(given, list) else [given]), *self._checkpoints(cfg.save_every_n_steps)]
+        callbacks = [*(given if isinstance(given, list) else [given]),
+                     *self._checkpoints(cfg.save_every_n_steps, cfg.precise_bn_batches)]
         if trainer.get("enable_progress_bar") is not False and not any(isinstance(c, ProgressBar) for c in callbacks):
             callbacks.append(StepProgressBar())
         logger = trainer.get("logger")
@@ -159,7 +165,7 @@ class DvoCLI(LightningCLI):
             )
         return loggers
 
-    def _checkpoints(self, every_n_steps: int) -> list[Callback]:
+    def _checkpoints(self, every_n_steps: int, precise_bn_batches: int) -> list[Callback]:
         best = ModelCheckpoint(
             dirpath=self.run.checkpoints,
             filename="best",
@@ -168,7 +174,8 @@ class DvoCLI(LightningCLI):
             save_top_k=1,
             enable_version_counter=False,
         )
-        return [LastCheckpoint(self.run.last_checkpoint, every_n_steps), best, ResultsCallback()]
+        precise = [PreciseBatchNorm(str(self.run.last_checkpoint), precise_bn_batches)] if precise_bn_batches else []
+        return [*precise, LastCheckpoint(self.run.last_checkpoint, every_n_steps), best, ResultsCallback()]
 
 
 # The exit status of a run stopped by SIGTERM (saved, resumable): the shell's status of a command killed by it.
