@@ -6,11 +6,11 @@ weights fixed (docs/results.md, "BatchNorm statistics: where the checkpoint nois
         [--ckpt ...] [--batches 100] [--no-mirror] [--save] [--out precise_bn.json]
 
 The batches are the run's own first training windows, augmented as in training (seeded with the run's seed, or
-`--seed`: the same batches every time, those `dvo fit --precise_bn_batches` uses); where the run trained with flips, each batch is used as is and mirrored (flip-balanced statistics: with
-plain batches the share of mirrored windows among them biases the predicted yaw rate, and the same weights
-gave t_rel 6.3 or 11.5 from two draws of 100 batches; flip-balanced 6.2-7.2 over three draws). `--save` writes
-the recomputed checkpoint beside the original as `precise_bn.ckpt` (atomically), which `dvo test --ckpt_path`
-reads like any other.
+`--seed`: the same batches every time, those `dvo fit --precise_bn_batches` uses); where the run trained with
+flips, each batch is used as is and mirrored (flip-balanced statistics: with plain batches the share of
+mirrored windows among them biases the predicted yaw rate, and the same weights gave t_rel 6.3 or 11.5 from two
+draws of 100 batches; flip-balanced 6.2-7.2 over three draws). `--save` writes the recomputed checkpoint beside
+the original as `precise_bn.ckpt` (atomically), which `dvo test --ckpt_path` reads like any other.
 """
 
 from __future__ import annotations
