@@ -29,10 +29,11 @@ kitti() {
   # Stage 2 sweeps from stage 1's weights, two cells at a time (one thread each).
   for sweep in evidence_ablation evidence_seq_len evidence_temperature evidence_similarity \
                evidence_tracking_local evidence_ablation_absolute evidence_stage2_long \
-               evidence_stage2_long_absolute; do
+               evidence_stage2_long_absolute evidence_ablation_precise; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs --jobs 2
   done
   interventions
+  precise_bn
   # The untrained network on the same test sequences (the statistics fitted, the weights at initialisation).
   [ -f runs/evidence_untrained/results.json ] || $DVO test "${KITTI[@]}" --name evidence_untrained \
     --runs_dir runs --wandb false
@@ -47,6 +48,15 @@ interventions() {  # what the memory and Refining change at test time, in every 
     ckpts+=(--ckpt "$run/checkpoints/last.ckpt")
   done
   $PYTHON scripts/interventions.py "${ckpts[@]}" --out runs/interventions.json
+}
+
+precise_bn() {  # the precise-BN ablation's checkpoints as trained, scored with both statistics (the same weights)
+  [ -f runs/precise_bn.json ] && return
+  local ckpts=()
+  for run in runs/evidence_ablation_precise-{tracking,no_temporal,no_spatial,full}-seed?; do
+    ckpts+=(--ckpt "$run/checkpoints/running_bn.ckpt")
+  done
+  $PYTHON scripts/precise_bn.py "${ckpts[@]}" --out runs/precise_bn.json
 }
 
 tum() {
