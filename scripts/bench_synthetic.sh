@@ -181,6 +181,7 @@ textureless() {
 report() {
   $DVO report runs/evidence_ablation runs/evidence_seq_len runs/evidence_temperature runs/evidence_similarity \
     runs/evidence_tracking_local runs/evidence_ablation_absolute runs/evidence_stage2_long{,_absolute} \
+    runs/evidence_ablation_precise \
     --baseline runs/baseline/evidence --plot-seed 0 --out docs/results
   $DVO report runs/textureless-* --baseline runs/baseline/textureless --out docs/results/textureless
 }
