@@ -29,7 +29,7 @@ kitti() {
   # Stage 2 sweeps from stage 1's weights, two cells at a time (one thread each).
   for sweep in evidence_ablation evidence_seq_len evidence_temperature evidence_similarity \
                evidence_tracking_local evidence_ablation_absolute evidence_stage2_long \
-               evidence_stage2_long_absolute evidence_ablation_precise; do
+               evidence_stage2_long_absolute evidence_ablation_precise evidence_seq_len_precise; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs --jobs 2
   done
   interventions
@@ -181,7 +181,7 @@ textureless() {
 report() {
   $DVO report runs/evidence_ablation runs/evidence_seq_len runs/evidence_temperature runs/evidence_similarity \
     runs/evidence_tracking_local runs/evidence_ablation_absolute runs/evidence_stage2_long{,_absolute} \
-    runs/evidence_ablation_precise \
+    runs/evidence_ablation_precise runs/evidence_seq_len_precise \
     --baseline runs/baseline/evidence --plot-seed 0 --out docs/results
   $DVO report runs/textureless-* --baseline runs/baseline/textureless --out docs/results/textureless
 }
