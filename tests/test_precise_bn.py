@@ -58,6 +58,15 @@ def test_the_final_checkpoint_holds_recomputed_statistics_and_a_relaunch_keeps_t
     assert main(["fit", *precise, "--name", "precise"]) == 0
     assert last.read_bytes() == before
 
+    # Relaunched with another number of batches: recomputed from the same weights, the checkpoint as trained kept.
+    running = tmp_path / "precise" / "checkpoints" / "running_bn.ckpt"
+    trained = running.read_bytes()
+    precise[precise.index("--precise_bn_batches") + 1] = "2"
+    assert main(["fit", *precise, "--name", "precise"]) == 0
+    assert running.read_bytes() == trained
+    assert any(not torch.allclose(_split(_state(tmp_path / "precise"))[1][k], stats[k]) for k in stats)
+    precise[precise.index("--precise_bn_batches") + 1] = "3"
+
     # A finished run whose recalibration was never saved (stopped during it) gets it on the relaunch.
     shutil.copytree(tmp_path / "plain", tmp_path / "late")
     assert main(["fit", *precise, "--name", "late"]) == 0

@@ -63,8 +63,9 @@ class PreciseBatchNorm(L.Callback):
     running statistics, is kept beside it as `running_bn.ckpt`; validations during training, and `best.ckpt`,
     keep the running statistics.
 
-    Done once per run: the checkpoint records the step it was done at, so a relaunch of a finished run does not
-    redo it, and a run stopped before it (or during it) does it on the relaunch.
+    Done once per run: the checkpoint records the step it was done at and over how many batches, so a relaunch
+    of a finished run does not redo it (with another `batches` it does, from the same weights, and
+    `running_bn.ckpt` stays as trained), and a run stopped before it (or during it) does it on the relaunch.
 
     Args:
         last: the run's `last.ckpt`.
@@ -73,13 +74,13 @@ class PreciseBatchNorm(L.Callback):
 
     def __init__(self, last: str, batches: int) -> None:
         self.last, self.batches = last, int(batches)  # a plain int: checkpoints are read weights-only
-        self._done_at = -1
+        self._done_at, self._done_with = -1, 0  # the step it was last done at, and over how many batches
 
     def state_dict(self) -> dict[str, Any]:
-        return {"done_at": self._done_at, "batches": self.batches}
+        return {"done_at": self._done_at, "batches": self._done_with}
 
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
-        self._done_at = state_dict["done_at"] if state_dict.get("batches") == self.batches else -1
+        self._done_at, self._done_with = state_dict["done_at"], state_dict["batches"]
 
     def on_train_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         self._recalibrate(trainer, pl_module)
@@ -90,9 +91,11 @@ class PreciseBatchNorm(L.Callback):
         self._recalibrate(trainer, pl_module)
 
     def _recalibrate(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
-        if not fit_finished(trainer) or self._done_at == trainer.global_step:
+        done_here = self._done_at == trainer.global_step
+        if not fit_finished(trainer) or (done_here and self._done_with == self.batches):
             return
-        trainer.save_checkpoint(Path(self.last).with_name(RUNNING_BN_NAME))
+        if not done_here:  # the weights still hold the running statistics (else they are in running_bn.ckpt)
+            trainer.save_checkpoint(Path(self.last).with_name(RUNNING_BN_NAME))
         loader = trainer.datamodule.train_dataloader()  # type: ignore[attr-defined]  # set by Lightning
         recalibrate(pl_module, loader, self.batches, seed=torch.initial_seed())  # type: ignore[arg-type]
         if trainer.world_size > 1:  # each rank's own shard of the training windows
@@ -100,5 +103,5 @@ class PreciseBatchNorm(L.Callback):
                 for name in ("running_mean", "running_var"):
                     buffer = getattr(layer, name)
                     buffer.copy_(trainer.strategy.reduce(buffer.clone(), reduce_op="mean"))
-        self._done_at = trainer.global_step
+        self._done_at, self._done_with = trainer.global_step, self.batches
         trainer.save_checkpoint(self.last)
