@@ -57,6 +57,12 @@ precise_bn() {  # the precise-BN ablation's checkpoints as trained, scored with 
     ckpts+=(--ckpt "$run/checkpoints/running_bn.ckpt")
   done
   $PYTHON scripts/precise_bn.py "${ckpts[@]}" --out runs/precise_bn.json
+  # What the memory and Refining change at test time with the recomputed statistics (docs/results.md).
+  ckpts=()
+  for run in runs/evidence_ablation_precise-full-seed? runs/evidence_ablation_precise-{no_spatial,no_temporal}-seed0; do
+    ckpts+=(--ckpt "$run/checkpoints/last.ckpt")
+  done
+  $PYTHON scripts/interventions.py "${ckpts[@]}" --out runs/interventions_precise.json
 }
 
 tum() {
