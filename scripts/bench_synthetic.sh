@@ -29,7 +29,8 @@ kitti() {
   # Stage 2 sweeps from stage 1's weights, two cells at a time (one thread each).
   for sweep in evidence_ablation evidence_seq_len evidence_temperature evidence_similarity \
                evidence_tracking_local evidence_ablation_absolute evidence_stage2_long \
-               evidence_stage2_long_absolute evidence_ablation_precise evidence_seq_len_precise; do
+               evidence_stage2_long_absolute evidence_ablation_precise evidence_seq_len_precise \
+               evidence_ablation_absolute_precise; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs --jobs 2
   done
   interventions
