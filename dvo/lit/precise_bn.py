@@ -30,12 +30,10 @@ def calibration_batches(module: VOModule, loader: Iterable[dict[str, Any]], mirr
     it is and then mirrored (images (B,T,3,H,W) and their poses, as `flip_window`)."""
     for batch in loader:
         batch = module.augmentation(module.transfer_batch_to_device(batch, module.device, 0), train=True)
-        if not mirror:
-            yield batch
-            continue
-        windows = batch["images"].shape[0]
-        for flipped in (False, True):
-            yield flip_window(batch, torch.full((windows,), flipped, device=batch["images"].device))
+        yield batch
+        if mirror:
+            images = batch["images"]
+            yield flip_window(batch, torch.ones(images.shape[0], dtype=torch.bool, device=images.device))
 
 
 def recalibrate(module: VOModule, loader: Iterable[dict[str, Any]], batches: int, mirror: bool | None = None,
