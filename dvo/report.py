@@ -43,7 +43,6 @@ from typing import TYPE_CHECKING, Any
 
 import lightning as L
 import numpy as np
-from matplotlib.figure import Figure
 
 from dvo import attention, plots, tables
 from dvo.core.stretches import stretch_error, stretches
@@ -79,8 +78,6 @@ SEED_METRICS = ("t_rel", "r_rel", "rpe_trans", "speed_corr", "yaw_corr")  # per 
 SEED_SCALARS = ("memory_occupancy", "attention_entropy", "attention_entropy_uniform")  # one value per run
 MIN_STRETCH = 5  # frames: shorter lost runs of the baseline are not scored as stretches
 LEARNED_CORR = 0.8  # a cell whose Avg speed correlation is lower did not learn: left out of the seed means
-# tab10 is a ListedColormap (RGB tuples); matplotlib's stubs type get_cmap as the base Colormap
-COLOURS: tuple[tuple[float, float, float], ...] = plots.plt.get_cmap("tab10").colors  # type: ignore[attr-defined]
 
 
 @dataclass
@@ -445,28 +442,6 @@ def read_estimate(method: Method, reader: SequenceReader) -> Trajectory[torch.Te
     return relative_to_first(estimate)
 
 
-def overlay(figures: dict[str, Figure], line: int) -> Figure:
-    """The first figure with line number `line` of each axis of the other figures added, labelled by key."""
-    labels = list(figures)
-    base = figures[labels[0]]
-    for i, label in enumerate(labels):
-        for ax, other in zip(base.axes, figures[label].axes, strict=True):
-            source = other.get_lines()[line]
-            target = source if i == 0 else ax.plot(source.get_xdata(), source.get_ydata(), linewidth=1)[0]
-            target.set(label=label, color=COLOURS[i % len(COLOURS)], marker=source.get_marker())
-            ax.legend(loc="best")
-        if i:
-            plots.plt.close(figures[label])
-    return base
-
-
-def trajectory_figure(gt: Trajectory[torch.Tensor], estimates: dict[str, Trajectory[torch.Tensor]], dataset: str,
-                      title: str) -> Figure:
-    figures = {label: plots.top_view(gt.positions, est.positions, profile(dataset).plane, title)
-               for label, est in estimates.items()}
-    return overlay(figures, line=1)  # line 0 is the ground truth of each
-
-
 def write_plots(methods: list[Method], readers: list[SequenceReader], folder: Path) -> list[Path]:
     """Trajectories per sequence and pooled drift against length and speed, every method on each figure."""
     paths: list[Path] = []
@@ -479,18 +454,15 @@ def write_plots(methods: list[Method], readers: list[SequenceReader], folder: Pa
         estimates = {m.label: est for m in methods if (est := read_estimate(m, reader)) is not None}
         if not estimates:
             continue
-        figure = trajectory_figure(gt, estimates, reader.dataset, reader.name)
+        figure = plots.top_view(gt.positions, {label: est.positions for label, est in estimates.items()},
+                                profile(reader.dataset).plane, reader.name)
         paths.append(plots.save(figure, folder / f"trajectory-{reader.name}.png"))
         if profile(reader.dataset).evaluation is DRIFT:
             for label, est in estimates.items():
                 pairs[label][reader.name] = (gt, est)
     pooled = {label: evaluate_kitti_sequences(p)["pooled"] for label, p in pairs.items() if p}
     if pooled:
-        title = DRIFT.pooled_label
-        length = {label: plots.drift_vs_length(p["per_length"], title) for label, p in pooled.items()}
-        speed = {label: plots.drift_vs_speed(p["per_speed"], title) for label, p in pooled.items()}
-        paths.append(plots.save(overlay(length, line=0), folder / "drift_vs_length.png"))
-        paths.append(plots.save(overlay(speed, line=0), folder / "drift_vs_speed.png"))
+        paths += plots.save_drift(pooled, DRIFT.pooled_label, folder)
     return paths
 
 

@@ -167,20 +167,25 @@ baseline() {
 }
 
 # Texture-less stretches: the ablation's cells tested on 3 sequences of 500 frames with 30 % texture-less
-# (`dvo test` of their checkpoints on another test set), and the baseline on the same frames.
+# (`dvo test` of their checkpoints on another test set), the same for the precise-BN ablation, and the baseline
+# on the same frames.
 textureless() {
-  for mode in tracking no_temporal no_spatial full; do
-    for seed in 0 1 2; do
-      local run=evidence_ablation-$mode-seed$seed
-      [ -f runs/textureless-$mode-seed$seed/results.json ] || $DVO test --config runs/$run/config.yaml \
-        --ckpt_path runs/$run/checkpoints/last.ckpt --data.init_args.test_count 3 \
-        --data.init_args.test_textureless_fraction 0.3 --name textureless-$mode-seed$seed --runs_dir runs \
-        --wandb false
-    done
-  done
+  textureless_tests evidence_ablation textureless
+  textureless_tests evidence_ablation_precise textureless_precise
   test_view data/synthetic/kitti-car-3x500-64x192-seed1-tl0.3 runs/baseline/textureless-test-set 3
   $DVO baseline --dataset kitti --root runs/baseline/textureless-test-set --sequences test-00 test-01 test-02 \
     --patch-size 11 --out runs/baseline/textureless
+}
+
+textureless_tests() {  # textureless_tests <sweep> <name of the test runs>
+  for mode in tracking no_temporal no_spatial full; do
+    for seed in 0 1 2; do
+      local run=$1-$mode-seed$seed name=$2-$mode-seed$seed
+      [ -f runs/$name/results.json ] || $DVO test --config runs/$run/config.yaml \
+        --ckpt_path runs/$run/checkpoints/last.ckpt --data.init_args.test_count 3 \
+        --data.init_args.test_textureless_fraction 0.3 --name $name --runs_dir runs --wandb false
+    done
+  done
 }
 
 # The tables and plots. The untrained networks have no checkpoint to predict from: their test metrics are in
@@ -191,6 +196,7 @@ report() {
     runs/evidence_ablation_precise runs/evidence_seq_len_precise \
     --baseline runs/baseline/evidence --plot-seed 0 --out docs/results
   $DVO report runs/textureless-* --baseline runs/baseline/textureless --out docs/results/textureless
+  $DVO report runs/textureless_precise-* --baseline runs/baseline/textureless --out docs/results/textureless_precise
 }
 report-tum() { $DVO report runs/evidence_tum_ablation --plot-seed 0 --out docs/results/tum; }
 report-tum-furnished() {

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
+from dvo import plots
 from dvo.cli import main as dvo
 from dvo.errors import DataError
 from dvo.report import LOST, Method, average, build_report, collect, seed_tables
@@ -82,8 +83,26 @@ def test_every_plot_is_written(report: Path, swept: Path) -> None:
     for name in names:
         assert (folder / f"{name}.png").stat().st_size > 1000, name
         assert f"({name}.png)" in report.read_text()
+    assert plots.plt.get_fignums() == []  # each figure closed once written
     # the cells had no predictions: the report made them from last.ckpt, one pose per frame
     assert len((swept.parent / "ablation-mode=full" / "predictions" / "02.txt").read_text().splitlines()) == FRAMES
+
+
+def test_figures_draw_every_method_in_its_own_colour() -> None:
+    """One figure per plot whatever the number of methods: each method a line of its own colour and label."""
+    gt = np.cumsum(np.ones((20, 3)), axis=0)
+    top = plots.top_view(gt, {"a": gt * 1.1, "b": gt * 0.9}, "xz")
+    lines = top.axes[0].get_lines()
+    assert [line.get_label() for line in lines] == ["Ground Truth", "a", "b", "Sequence Start"]
+    assert np.allclose(lines[2].get_ydata(), gt[:, 2] * 0.9) and lines[1].get_color() != lines[2].get_color()
+    tables = {label: [{"length": 100.0 * i, "t_rel": i * k, "r_rel": k} for i in (1, 2)] for label, k in
+              (("a", 1.0), ("b", 2.0))}
+    drift = plots.drift_vs_length(tables)
+    for ax, key in zip(drift.axes, ("t_rel", "r_rel"), strict=True):
+        assert [line.get_label() for line in ax.get_lines()] == ["a", "b"]
+        assert list(ax.get_lines()[1].get_ydata()) == [row[key] for row in tables["b"]]
+    for figure in (top, drift):
+        plots.plt.close(figure)
 
 
 @pytest.mark.slow

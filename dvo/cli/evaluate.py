@@ -147,15 +147,13 @@ def _write_plots(
             index_gt, index_est = associate(gt.timestamps, est.timestamps, max_dt)
         scale, _, alignment = fit_estimate(name, est.positions[index_est], gt.positions[index_gt], align)
         aligned = alignment.apply_points(scale * est.positions)
-        plots.save(plots.top_view(gt.positions, aligned, dataset.plane, title=name), folder / f"{prefix}trajectory.png")
+        plots.save(plots.top_view(gt.positions, {"Estimate": aligned}, dataset.plane, title=name),
+                   folder / f"{prefix}trajectory.png")
         if drift:
-            values = result["sequences"][name]
-            plots.save(plots.drift_vs_length(values["per_length"], name), folder / f"{prefix}drift_vs_length.png")
-            plots.save(plots.drift_vs_speed(values["per_speed"], name), folder / f"{prefix}drift_vs_speed.png")
+            plots.save_drift({name: result["sequences"][name]}, name, folder, prefix)
     if drift and directory:
-        pooled, label = result["pooled"], dataset.evaluation.pooled_label
-        plots.save(plots.drift_vs_length(pooled["per_length"], label), folder / "drift_vs_length.png")
-        plots.save(plots.drift_vs_speed(pooled["per_speed"], label), folder / "drift_vs_speed.png")
+        label = dataset.evaluation.pooled_label
+        plots.save_drift({label: result["pooled"]}, label, folder)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

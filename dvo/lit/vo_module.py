@@ -283,7 +283,7 @@ class VOModule(L.LightningModule):
         folder = Path(self.trainer.default_root_dir) / "plots"
         for sequence, (est, gt, _, dataset) in self._metrics(split).trajectories.items():
             title = f"{split} {sequence}" + (f", step {self.global_step}" if split == "val" else "")
-            figure = top_view(gt[:, :3, 3], est[:, :3, 3], profile(dataset).plane, title=title)
+            figure = top_view(gt[:, :3, 3], {"Estimate": est[:, :3, 3]}, profile(dataset).plane, title=title)
             path = save(figure, folder / f"{split}-{sequence}.png")
             for logger in self.loggers:
                 if isinstance(logger, WandbLogger):
