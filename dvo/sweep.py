@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -116,14 +117,18 @@ def _value_name(value: Any) -> str:
     return "x".join(map(_value_name, value)) if isinstance(value, list) else str(value)
 
 
-def summary_rows(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]]) -> list[dict[str, Any]]:
-    """One row per cell: its grid values and its test (else last validation) metrics."""
+def summary_rows(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]],
+                 elsewhere: Collection[str] = ()) -> list[dict[str, Any]]:
+    """One row per cell: its grid values, its status (`finished`; `running elsewhere` for the cells named in
+    `elsewhere`, which another process held when this one reached them; else `incomplete`) and its test (else
+    last validation) metrics."""
     rows = []
     for point, spec in cells:
         split, values = RunResults.read(spec.run).final()
         row: dict[str, Any] = {sweep.label(k): v for k, v in point.items()}
         row["run"] = spec.name
-        row["status"] = "finished" if is_finished(spec) else "incomplete"
+        row["status"] = ("finished" if is_finished(spec) else
+                         "running elsewhere" if spec.name in elsewhere else "incomplete")
         for metric in SUMMARY_METRICS:
             row[metric] = values.get(f"{split}/{metric}", math.nan)
         rows.append(row)

@@ -80,6 +80,9 @@ def test_a_sweep_leaves_a_cell_in_use_to_its_holder_and_runs_the_others(holder, 
     out = capsys.readouterr().out
     assert "skipped: grid-seed0 (another process runs it)" in out and "done: grid-seed1" in out
     assert "1 cells run in another process, left to it: grid-seed0" in out
+    summary = (runs / "grid" / "summary.csv").read_text().splitlines()
+    assert [line.split(",")[1:3] for line in summary[1:]] == [["grid-seed0", "running elsewhere"],
+                                                               ["grid-seed1", "finished"]]
     assert json.loads((runs / "grid-seed1" / "results.json").read_text())["fit"]["status"] == "finished"
     assert not (runs / "grid-seed0" / "results.json").exists()
 

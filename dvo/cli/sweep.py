@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Collection
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -39,9 +40,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cell", type=int, help=argparse.SUPPRESS)  # one array task of --launcher slurm
 
 
-def _summarise(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]], runs_dir: str) -> list[str]:
-    """Writes and prints the summary; returns the names of the unfinished cells."""
-    rows = summary_rows(sweep, cells)
+def _summarise(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]], runs_dir: str,
+               elsewhere: Collection[str] = ()) -> list[str]:
+    """Writes and prints the summary (`elsewhere`: the cells another process runs); returns the names of the
+    unfinished cells."""
+    rows = summary_rows(sweep, cells, elsewhere)
     md, cs = write_summary(rows, Path(runs_dir) / sweep.name)
     print(md.read_text())
     print(f"summary: {md} and {cs}")
@@ -121,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
         if threads:
             print(f"  {jobs} cells at a time, {threads} thread(s) each")
         list(pool.map(run, todo))
-    _summarise(sweep, cells, args.runs_dir)
+    _summarise(sweep, cells, args.runs_dir, elsewhere)
     if elsewhere:
         print(f"{len(elsewhere)} cells run in another process, left to it: {', '.join(elsewhere)}; this command "
               "again (or --collect) once they end gives the whole summary")
