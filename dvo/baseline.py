@@ -44,7 +44,6 @@ from dvo.data.sequence import Sequence, SequenceReader
 from dvo.datasets import DRIFT, profile
 from dvo.errors import ConfigError, DataError
 from dvo.evaluation import evaluate_kitti, evaluate_tum
-from dvo.geometry import relative_poses, rotation_angle
 from dvo.trajectory import Trajectory
 
 DETECTORS = ("orb", "fast")
@@ -424,18 +423,19 @@ def relative_errors(est: np.ndarray, gt: np.ndarray) -> dict[str, float]:
         translation), `dir_median` (deg, angle between the translations) over the `dir_pairs` steps that
         move more than `MIN_MOTION` in both.
     """
-    e, g = relative_poses(torch.from_numpy(est)), relative_poses(torch.from_numpy(gt))
-    E = torch.linalg.inv(e) @ g
-    rot = torch.rad2deg(rotation_angle(E))
+    e, g = core_poses.relative_poses(est), core_poses.relative_poses(gt)
+    E = core_poses.inverse(e) @ g
+    rot = np.degrees(core_poses.rotation_angle(E))
     te, tg = e[:, :3, 3], g[:, :3, 3]
-    moving = (tg.norm(dim=-1) > MIN_MOTION) & (te.norm(dim=-1) > MIN_MOTION)
-    cos = torch.nn.functional.cosine_similarity(te[moving], tg[moving], dim=-1).clamp(-1.0, 1.0)
-    direction = torch.rad2deg(torch.acos(cos))
+    ne, ng = np.linalg.norm(te, axis=-1), np.linalg.norm(tg, axis=-1)
+    moving = (ng > MIN_MOTION) & (ne > MIN_MOTION)
+    cos = np.clip(np.sum(te[moving] * tg[moving], axis=-1) / (ne[moving] * ng[moving]), -1.0, 1.0)
+    direction = np.degrees(np.arccos(cos))
     return {
         "rot_mean": float(rot.mean()),
         "rot_max": float(rot.max()),
-        "trans_mean": float(E[:, :3, 3].norm(dim=-1).mean()),
-        "dir_median": float(direction.median()) if len(direction) else math.nan,
+        "trans_mean": float(np.linalg.norm(E[:, :3, 3], axis=-1).mean()),
+        "dir_median": float(np.median(direction)) if len(direction) else math.nan,
         "dir_pairs": len(direction),
     }
 

@@ -288,19 +288,6 @@ def integrate(T_rel: torch.Tensor, origin: torch.Tensor | None = None) -> torch.
     return torch.cat([origin[..., None, :, :], origin[..., None, :, :] @ prefix], dim=-3)
 
 
-def rotation_angle(R: torch.Tensor) -> torch.Tensor:
-    """Rotation angle `arccos(clip((tr R - 1) / 2, -1, 1))` on the raw matrix (as the KITTI devkit).
-
-    Args:
-        R: (..., 3, 3); (..., 4, 4) poses are accepted and their rotation block used.
-
-    Returns:
-        (...) radians.
-    """
-    R = R[..., :3, :3]
-    return torch.acos(((R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2] - 1) / 2).clamp(-1.0, 1.0))
-
-
 def rotmat_to_quat(R: torch.Tensor, order: str = "xyzw") -> torch.Tensor:
     """Unit quaternion of a rotation matrix, with non-negative scalar part.
 

@@ -140,7 +140,6 @@ def test_euler_matches_scipy_intrinsic(axes):
 def test_rotation_angle_and_orthonormality():
     phi = random_phi(10)
     R = G.so3_exp(phi)
-    torch.testing.assert_close(G.rotation_angle(R), phi.norm(dim=-1), atol=1e-7, rtol=0)
     np.testing.assert_allclose(P.rotation_angle(R.numpy()), phi.norm(dim=-1).numpy(), atol=1e-7, rtol=0)
     assert P.orthonormality_error(R.numpy()).max() < 1e-12
     assert P.orthonormality_error(R.numpy() * 1.1).min() > 0.1
