@@ -1,5 +1,10 @@
 """Synthetic generator: exact geometry through the written files, determinism, the CLI and both layouts."""
 
+import os
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import cv2
@@ -135,6 +140,45 @@ def test_parallel_rendering_writes_the_same_files(tmp_path) -> None:
     assert len(files) > 8
     for name in files:
         assert (tmp_path / "w1" / name).read_bytes() == (tmp_path / "w2" / name).read_bytes(), name
+
+
+def _processes_with(marker: str) -> list[int]:
+    """The pids of the processes whose environment holds `marker` (Linux's /proc)."""
+    pids = []
+    for environ in Path("/proc").glob("[0-9]*/environ"):
+        try:
+            if marker.encode() in environ.read_bytes():
+                pids.append(int(environ.parent.name))
+        except OSError:  # ended meanwhile, or not ours to read
+            continue
+    return pids
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the render workers end with their parent on Linux")
+def test_render_workers_end_with_a_killed_render(tmp_path) -> None:
+    """A render killed (SIGKILL: no clean-up at all) while its two workers render leaves no worker behind;
+    before, they waited for jobs forever (a `dvo fit` stopped while it rendered its data left them so)."""
+    marker = f"DVO_TEST_RENDER={tmp_path.name}"
+    env = {**os.environ, "DVO_TEST_RENDER": tmp_path.name}
+    out = tmp_path / "rooms"
+    render = (f"from dvo.data.synthetic import generate; generate({str(out)!r}, 'tum', 4, 400, (64, 96), 0, "
+              "'handheld', workers=2)")
+    proc = subprocess.Popen([sys.executable, "-c", render], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while len(_processes_with(marker)) < 3:  # dvo synth and its two workers
+        assert proc.poll() is None and time.monotonic() < deadline, "the workers did not start"
+        time.sleep(0.2)
+    proc.kill()
+    proc.wait()
+    deadline = time.monotonic() + 30
+    try:
+        while left := _processes_with(marker):
+            assert time.monotonic() < deadline, f"render workers left running: {left}"
+            time.sleep(0.2)
+    finally:
+        for pid in _processes_with(marker):
+            os.kill(pid, signal.SIGKILL)
 
 
 def test_synth_refuses_a_dataset_root_that_holds_data(shared_data, tmp_path, capsys) -> None:

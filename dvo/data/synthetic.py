@@ -13,12 +13,15 @@ of two frames into their exact flow, and `generate_flow` writes FlyingChairs-lik
 
 from __future__ import annotations
 
+import ctypes
 import itertools
 import json
 import math
 import multiprocessing
 import os
 import shutil
+import signal
+import sys
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
@@ -584,7 +587,8 @@ def generate(out: str | Path, layout: str, sequences: int, frames: int, size: tu
     if workers <= 1:
         folders = [_render_job(job) for job in jobs]
     else:
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                 initializer=_end_with_parent, initargs=(os.getpid(),)) as pool:
             folders = list(pool.map(_render_job, jobs))
     shutil.rmtree(out / RENDERED_DIR, ignore_errors=True)
     return folders
@@ -611,6 +615,20 @@ def _check_resumed(record: Path, settings: dict) -> None:
 def _rendered(out: Path, i: int) -> Path:
     """The mark of `generate`'s sequence i in `out`, written once the sequence is."""
     return out / RENDERED_DIR / f"{i}"
+
+
+PR_SET_PDEATHSIG = 1  # prctl(2): the signal this process gets when the thread that started it ends
+
+
+def _end_with_parent(parent: int) -> None:
+    """Render workers' initializer: end when `parent`, the process that started them, ends however it ends (a
+    `dvo fit` or `dvo synth` stopped with SIGTERM or SIGKILL mid-render), instead of waiting for jobs forever.
+    Linux: the kernel sends the worker SIGTERM (`PR_SET_PDEATHSIG`); elsewhere nothing is set up."""
+    if not sys.platform.startswith("linux"):
+        return
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    if os.getppid() != parent:  # it ended before the line above
+        os._exit(1)
 
 
 def _render_job(job: tuple) -> Path:
