@@ -8,9 +8,9 @@
 #   scripts/bench_synthetic.sh                 # every part, in this order
 #   scripts/bench_synthetic.sh tum report-tum  # only the named parts
 #
-# Parts: kitti (stages 0-1, the three stage-2 sweeps, the untrained network), baseline, textureless, tum
-# (stage 0, the TUM-layout stage 1, its untrained network and ablation), tum-furnished (the same in rooms of
-# 48 furniture boxes), tum-probes (the controlled probes of the TUM stage 1 in docs/results.md; not in the
+# Parts: kitti (stages 0-1, stage 1 also at 128x384, the stage-2 sweeps, the untrained network), baseline,
+# textureless, tum (stage 0, the TUM-layout stage 1, its untrained network and ablation), tum-furnished (the same
+# in rooms of 48 furniture boxes), tum-probes (the controlled probes of the TUM stage 1 in docs/results.md; not in the
 # default list), report, report-tum, report-tum-furnished.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -26,11 +26,13 @@ kitti() {
   stage0
   # Stage 1 (Tracking on random pairs): one run, the start of every stage-2 cell.
   $DVO sweep conf/sweeps/evidence_pairs.yaml --runs-dir runs
+  # The same at 128x384 (conv6 2x6), the start of evidence_ablation_map2x6's cells.
+  $DVO sweep conf/sweeps/evidence_pairs_map2x6.yaml --runs-dir runs
   # Stage 2 sweeps from stage 1's weights, two cells at a time (one thread each).
   for sweep in evidence_ablation evidence_seq_len evidence_temperature evidence_similarity \
                evidence_tracking_local evidence_ablation_absolute evidence_stage2_long \
                evidence_stage2_long_absolute evidence_ablation_precise evidence_seq_len_precise \
-               evidence_ablation_absolute_precise; do
+               evidence_ablation_absolute_precise evidence_ablation_map2x6; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs --jobs 2
   done
   interventions
@@ -195,6 +197,7 @@ report() {
     runs/evidence_tracking_local runs/evidence_ablation_absolute runs/evidence_stage2_long{,_absolute} \
     runs/evidence_ablation_precise runs/evidence_seq_len_precise \
     --baseline runs/baseline/evidence --plot-seed 0 --out docs/results
+  $DVO report runs/evidence_ablation_map2x6 --plot-seed 0 --out docs/results/map2x6
   $DVO report runs/textureless-* --baseline runs/baseline/textureless --out docs/results/textureless
   $DVO report runs/textureless_precise-* --baseline runs/baseline/textureless --out docs/results/textureless_precise
 }
