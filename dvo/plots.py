@@ -22,12 +22,12 @@ if TYPE_CHECKING:
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 # tab10 is a ListedColormap (RGB tuples); matplotlib's stubs type get_cmap as the base Colormap
-COLOURS: tuple[tuple[float, float, float], ...] = plt.get_cmap("tab10").colors  # type: ignore[attr-defined]
+_COLOURS: tuple[tuple[float, float, float], ...] = plt.get_cmap("tab10").colors  # type: ignore[attr-defined]
 
 
-def colour(i: int) -> tuple[float, float, float]:
+def _colour(i: int) -> tuple[float, float, float]:
     """The colour of the `i`-th method on a figure (tab10, cycled)."""
-    return COLOURS[i % len(COLOURS)]
+    return _COLOURS[i % len(_COLOURS)]
 
 
 def top_view(gt_positions: np.ndarray | torch.Tensor, estimates: Mapping[str, np.ndarray | torch.Tensor],
@@ -46,7 +46,7 @@ def top_view(gt_positions: np.ndarray | torch.Tensor, estimates: Mapping[str, np
     ax.plot(gt[:, h], gt[:, v], "k-", label="Ground Truth", linewidth=1)
     for i, (label, positions) in enumerate(estimates.items()):
         p = np.asarray(positions, dtype=np.float64)
-        ax.plot(p[:, h], p[:, v], "-", color=colour(i), label=label, linewidth=1)
+        ax.plot(p[:, h], p[:, v], "-", color=_colour(i), label=label, linewidth=1)
     ax.plot([gt[0, h]], [gt[0, v]], "ks", label="Sequence Start")
     ax.set_xlabel(f"{plane[0]} [m]")
     ax.set_ylabel(f"{plane[1]} [m]")
@@ -63,8 +63,8 @@ def _drift_vs(tables: Mapping[str, list[dict]], key: str, xlabel: str, title: st
     fig, (ax_t, ax_r) = plt.subplots(1, 2, figsize=(10, 4))
     for i, (label, table) in enumerate(tables.items()):
         x = [row[key] for row in table]
-        ax_t.plot(x, [row["t_rel"] for row in table], "s-", color=colour(i), label=label)
-        ax_r.plot(x, [row["r_rel"] for row in table], "s-", color=colour(i), label=label)
+        ax_t.plot(x, [row["t_rel"] for row in table], "s-", color=_colour(i), label=label)
+        ax_r.plot(x, [row["r_rel"] for row in table], "s-", color=_colour(i), label=label)
     ax_t.set_ylabel("Translation Error [%]")
     ax_r.set_ylabel("Rotation Error [deg/100 m]")
     for ax in (ax_t, ax_r):
