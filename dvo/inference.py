@@ -86,7 +86,13 @@ def instantiate(raw: dict[str, Any], key: str, base: type) -> Any:
 
 
 def load_module(ckpt: str | Path, config: Path | None = None, device: str = "cpu") -> VOModule:
-    """The `VOModule` of a checkpoint of `dvo fit`, in eval mode on `device`.
+    """The `VOModule` of a checkpoint of `dvo fit`, in eval mode on `device`: `load_run`'s module."""
+    return load_run(ckpt, config, device)[0]
+
+
+def load_run(ckpt: str | Path, config: Path | None = None, device: str = "cpu") -> tuple[VOModule, dict[str, Any]]:
+    """The `VOModule` of a checkpoint of `dvo fit`, in eval mode on `device`, and the run configuration it was
+    built from (`run_config`).
 
     The module is built from the run configuration (`config.yaml` beside `checkpoints/`) and the weights
     are read with `weights_only=True`, so a checkpoint from elsewhere never runs code on loading
@@ -96,8 +102,8 @@ def load_module(ckpt: str | Path, config: Path | None = None, device: str = "cpu
     ckpt = Path(ckpt)
     if not ckpt.is_file():
         raise DataError(f"{ckpt}: checkpoint not found")
-    raw = without_initial_weights(run_config(ckpt, config))
-    module = instantiate(raw, "model", L.LightningModule)
+    raw = run_config(ckpt, config)
+    module = instantiate(without_initial_weights(raw), "model", L.LightningModule)
     if module.hparams.get("eval_seq_len") is None:
         module.hparams.eval_seq_len = (raw.get("data") or {}).get("init_args", {}).get("seq_len")
     state = load_foreign_checkpoint(ckpt)
@@ -109,7 +115,7 @@ def load_module(ckpt: str | Path, config: Path | None = None, device: str = "cpu
         where = config or ckpt.parent.parent / CONFIG_NAME
         raise DataError(f"{ckpt}: the weights do not fit the network of {where} (width, mode, batch_norm, "
                         f"head_norm?): {' '.join(str(err).split())[:600]}") from None
-    return module.to(device).eval()
+    return module.to(device).eval(), raw
 
 
 def trained_size(raw: dict[str, Any]) -> tuple[int, int] | None:

@@ -21,7 +21,7 @@ from pathlib import Path
 import lightning as L
 
 from dvo.data.datamodules import sequence_loader
-from dvo.inference import instantiate, load_module, run_config, without_initial_weights
+from dvo.inference import instantiate, load_run, without_initial_weights
 from dvo.model.interventions import applicable, intervene
 
 METRICS = ("test/t_rel", "test/r_rel", "test/rpe_trans", "test/rpe_rot", "test/speed_corr", "test/yaw_corr")
@@ -29,8 +29,8 @@ METRICS = ("test/t_rel", "test/r_rel", "test/rpe_trans", "test/rpe_rot", "test/s
 
 def score(ckpt: Path, split: str = "test") -> dict[str, dict[str, float]]:
     """{"none" | intervention: {metric: value}} on the run's sequences of `split` ("test", "val" or "train")."""
-    module = load_module(ckpt)
-    data = instantiate(without_initial_weights(run_config(ckpt)), "data", L.LightningDataModule)
+    module, config = load_run(ckpt)
+    data = instantiate(without_initial_weights(config), "data", L.LightningDataModule)
     data.prepare_data()
     loader = sequence_loader(data.sequences(split), num_workers=0)
     trainer = L.Trainer(logger=False, enable_progress_bar=False, enable_checkpointing=False, enable_model_summary=False)

@@ -23,7 +23,7 @@ import lightning as L
 import torch
 
 from dvo.checkpoint import atomic_torch_save
-from dvo.inference import instantiate, load_module, run_config, without_initial_weights
+from dvo.inference import instantiate, load_run, without_initial_weights
 from dvo.lit.precise_bn import recalibrate
 
 METRICS = ("test/t_rel", "test/r_rel", "test/rpe_trans", "test/rpe_rot", "test/speed_corr", "test/yaw_corr")
@@ -34,8 +34,7 @@ def score(ckpt: Path, batches: int, mirror: bool | None, save: bool, seed: int |
     """{"saved" | "precise": {metric: value}} on the run's test set; with `save`, also write the checkpoint.
     `mirror` None: mirror where the run's augmentation flips. `seed` None: the run's `seed_everything`, which
     orders its training windows and draws their augmentation, as `dvo fit --precise_bn_batches` does."""
-    module = load_module(ckpt)
-    config = run_config(ckpt)
+    module, config = load_run(ckpt)
     data = instantiate(without_initial_weights(config), "data", L.LightningDataModule)
     data.prepare_data()
     trainer = L.Trainer(logger=False, enable_progress_bar=False, enable_checkpointing=False, enable_model_summary=False)

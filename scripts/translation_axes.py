@@ -29,7 +29,7 @@ from dvo.core.stats import pearson
 from dvo.data.datamodules import every
 from dvo.data.select import read
 from dvo.data.sequence import SequenceReader
-from dvo.inference import load_module, predict_reader, run_config, trained_size
+from dvo.inference import load_run, predict_reader, trained_size
 
 
 def main() -> None:
@@ -44,8 +44,8 @@ def main() -> None:
     parser.add_argument("--frame-step", type=int, default=1)
     parser.add_argument("--seq-len", type=int, default=2)
     args = parser.parse_args()
-    module = None if args.baseline else load_module(args.ckpt)
-    size = None if module is None else trained_size(run_config(args.ckpt))
+    module, config = (None, None) if args.baseline else load_run(args.ckpt)
+    size = None if config is None else trained_size(config)
     est, gt = [], []
     for name in args.sequences:
         sequence = every(read(args.dataset, args.root, name, "image_2"), args.frame_step)

@@ -23,7 +23,7 @@ from dvo.cli.arguments import add_sequence_arguments, parse_size, positive_int
 from dvo.data.select import read
 from dvo.data.sequence import SequenceReader
 from dvo.errors import ConfigError
-from dvo.inference import CHUNK, load_module, predict_reader, progress_bar, run_config, trained_size, write_prediction
+from dvo.inference import CHUNK, load_run, predict_reader, progress_bar, trained_size, write_prediction
 from dvo.trajectory import FORMATS, file_format
 
 
@@ -43,8 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.seq_len is not None and args.seq_len < 2:
         raise ConfigError(f"--seq-len must be at least 2 (a window of one pair), got {args.seq_len}")
-    raw = run_config(args.ckpt, args.config)
-    module = load_module(args.ckpt, args.config, args.device)
+    module, raw = load_run(args.ckpt, args.config, args.device)
     size = args.size or trained_size(raw)
     with progress_bar() as progress:
         for name in args.sequences:

@@ -21,7 +21,7 @@ from dvo.errors import ConfigError
 from dvo.export.metadata import FORMAT_VERSION, ExportMetadata
 from dvo.export.program import ExportFormat, WindowStep, write_program
 from dvo.export.runtime import load_exported
-from dvo.inference import load_module, run_config, trained_size
+from dvo.inference import load_run, trained_size
 from dvo.lit.vo_module import VOModule
 from dvo.model.network import choice
 
@@ -63,8 +63,8 @@ def export_checkpoint(ckpt: str | Path, fmt: ExportFormat | str, out: str | Path
         raise ConfigError(f"--out {out} is a folder; name the file to write")
     if seq_len is not None and seq_len < 2:
         raise ConfigError(f"--seq-len must be at least 2 (a window of one pair), got {seq_len}")
-    module = load_module(ckpt, config)
-    size = size or trained_size(run_config(ckpt, config))
+    module, raw = load_run(ckpt, config)
+    size = size or trained_size(raw)
     if size is None:
         raise ConfigError(f"{ckpt}: the run does not record its image size (data.init_args.image_size): pass --size")
     step = WindowStep(module.network, export_thresholds(module, dataset))
