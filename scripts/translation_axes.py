@@ -49,6 +49,8 @@ def main() -> None:
     est, gt = [], []
     for name in args.sequences:
         sequence = every(read(args.dataset, args.root, name, "image_2"), args.frame_step)
+        if sequence.poses is None:
+            parser.error(f"sequence {name} under {args.root} has no ground-truth poses to compare with")
         if module is None:
             result = run_baseline(sequence, args.size)
             measured = np.array([status is Status.OK for status in result.status[1:]])
