@@ -35,22 +35,32 @@ kitti() {
                evidence_ablation_absolute_precise evidence_ablation_map2x6; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs --jobs 2
   done
-  interventions
   precise_bn
+  interventions
   # The untrained network on the same test sequences (the statistics fitted, the weights at initialisation).
   [ -f runs/evidence_untrained/results.json ] || $DVO test "${KITTI[@]}" --name evidence_untrained \
     --runs_dir runs --wandb false
 }
 
-interventions() {  # what the memory and Refining change at test time, in every cell that has them
-  [ -f runs/interventions.json ] && return
-  local ckpts=()
-  for run in runs/evidence_ablation{,_absolute}-{no_temporal,no_spatial,full}-seed? \
-             runs/evidence_{temperature,similarity}-seed? runs/evidence_stage2_long-full-seed0 \
-             runs/evidence_stage2_long_absolute-seed0; do
-    ckpts+=(--ckpt "$run/checkpoints/last.ckpt")
-  done
-  $PYTHON scripts/interventions.py "${ckpts[@]}" --out runs/interventions.json
+# What the memory and Refining change at test time (scripts/interventions.py): writes <out> from the last.ckpt of
+# each run folder given; skipped once <out> exists.
+intervene() {
+  local out=$1 ckpts=() run
+  shift
+  [ -f "$out" ] && return
+  for run in "$@"; do ckpts+=(--ckpt "$run/checkpoints/last.ckpt"); done
+  $PYTHON scripts/interventions.py "${ckpts[@]}" --out "$out"
+}
+
+interventions() {  # every cell that has a memory, with the checkpoints' statistics
+  intervene runs/interventions.json runs/evidence_ablation{,_absolute}-{no_temporal,no_spatial,full}-seed? \
+    runs/evidence_{temperature,similarity}-seed? runs/evidence_stage2_long-full-seed0 \
+    runs/evidence_stage2_long_absolute-seed0
+  # With precise statistics (last.ckpt carries them), at 64x192 and on the 2x6 map (128x384).
+  intervene runs/interventions_precise.json runs/evidence_ablation_precise-full-seed? \
+    runs/evidence_ablation_precise-{no_spatial,no_temporal}-seed0
+  intervene runs/interventions_map2x6.json runs/evidence_ablation_map2x6-full-seed? \
+    runs/evidence_ablation_map2x6-{no_spatial,no_temporal}-seed0
 }
 
 precise_bn() {  # the precise-BN ablation's checkpoints as trained, scored with both statistics (the same weights)
@@ -60,12 +70,6 @@ precise_bn() {  # the precise-BN ablation's checkpoints as trained, scored with 
     ckpts+=(--ckpt "$run/checkpoints/running_bn.ckpt")
   done
   $PYTHON scripts/precise_bn.py "${ckpts[@]}" --out runs/precise_bn.json
-  # What the memory and Refining change at test time with the recomputed statistics (docs/results.md).
-  ckpts=()
-  for run in runs/evidence_ablation_precise-full-seed? runs/evidence_ablation_precise-{no_spatial,no_temporal}-seed0; do
-    ckpts+=(--ckpt "$run/checkpoints/last.ckpt")
-  done
-  $PYTHON scripts/interventions.py "${ckpts[@]}" --out runs/interventions_precise.json
 }
 
 tum() {
