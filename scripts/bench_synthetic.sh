@@ -32,7 +32,7 @@ kitti() {
   for sweep in evidence_ablation evidence_seq_len evidence_temperature evidence_similarity \
                evidence_tracking_local evidence_ablation_absolute evidence_stage2_long \
                evidence_stage2_long_absolute evidence_ablation_precise evidence_seq_len_precise \
-               evidence_ablation_absolute_precise evidence_ablation_map2x6; do
+               evidence_ablation_absolute_precise evidence_ablation_map2x6 evidence_attention_map2x6; do
     $DVO sweep conf/sweeps/$sweep.yaml --runs-dir runs --jobs 2
   done
   precise_bn
@@ -60,7 +60,7 @@ interventions() {  # every cell that has a memory, with the checkpoints' statist
   intervene runs/interventions_precise.json runs/evidence_ablation_precise-full-seed? \
     runs/evidence_ablation_precise-{no_spatial,no_temporal}-seed0
   intervene runs/interventions_map2x6.json runs/evidence_ablation_map2x6-full-seed? \
-    runs/evidence_ablation_map2x6-{no_spatial,no_temporal}-seed0
+    runs/evidence_ablation_map2x6-{no_spatial,no_temporal}-seed0 runs/evidence_attention_map2x6-{cosine,centred}-seed?
 }
 
 precise_bn() {  # the precise-BN ablation's checkpoints as trained, scored with both statistics (the same weights)
@@ -201,7 +201,7 @@ report() {
     runs/evidence_tracking_local runs/evidence_ablation_absolute runs/evidence_stage2_long{,_absolute} \
     runs/evidence_ablation_precise runs/evidence_seq_len_precise \
     --baseline runs/baseline/evidence --plot-seed 0 --out docs/results
-  $DVO report runs/evidence_ablation_map2x6 --plot-seed 0 --out docs/results/map2x6
+  $DVO report runs/evidence_ablation_map2x6 runs/evidence_attention_map2x6 --plot-seed 0 --out docs/results/map2x6
   $DVO report runs/textureless-* --baseline runs/baseline/textureless --out docs/results/textureless
   $DVO report runs/textureless_precise-* --baseline runs/baseline/textureless --out docs/results/textureless_precise
 }
