@@ -152,6 +152,7 @@ class DvoCLI(LightningCLI):
         loggers: list[Logger] = [CSVLogger(save_dir=str(self.run.root), name="csv")]
         if cfg.wandb and os.environ.get("WANDB_MODE", "offline") != "disabled":
             os.environ.setdefault("WANDB_MODE", "offline")
+            self.held.push(_end_wandb_run)
             loggers.append(
                 WandbLogger(
                     name=self.run.name,
@@ -176,6 +177,14 @@ class DvoCLI(LightningCLI):
         )
         precise = [PreciseBatchNorm(str(self.run.last_checkpoint), precise_bn_batches)] if precise_bn_batches else []
         return [*precise, LastCheckpoint(self.run.last_checkpoint, every_n_steps), best, ResultsCallback()]
+
+
+def _end_wandb_run(exc_type: type[BaseException] | None, *_: object) -> None:
+    """Ends the wandb run a command logged to, when the command returns (an `ExitStack` exit callback): a
+    later command in the same process (the demo's stages) starts its own run instead of reusing this one."""
+    wandb = sys.modules.get("wandb")
+    if wandb is not None and wandb.run is not None:
+        wandb.finish(exit_code=0 if exc_type is None else 1)
 
 
 # The exit status of a run stopped by SIGTERM (saved, resumable): the shell's status of a command killed by it.
