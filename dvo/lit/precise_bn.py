@@ -93,7 +93,7 @@ class PreciseBatchNorm(L.Callback):
         if not fit_finished(trainer) or (done_here and self._done_with == self.batches):
             return
         if not done_here:  # the weights still hold the running statistics (else they are in running_bn.ckpt)
-            trainer.save_checkpoint(Path(self.last).with_name(RUNNING_BN_NAME))
+            trainer.save_checkpoint(Path(self.last).with_name(RUNNING_BN_NAME), weights_only=False)
         loader = trainer.datamodule.train_dataloader()  # type: ignore[attr-defined]  # set by Lightning
         recalibrate(pl_module, loader, self.batches, seed=torch.initial_seed())  # type: ignore[arg-type]
         if trainer.world_size > 1:  # each rank's own shard of the training windows
@@ -102,4 +102,4 @@ class PreciseBatchNorm(L.Callback):
                     buffer = getattr(layer, name)
                     buffer.copy_(trainer.strategy.reduce(buffer.clone(), reduce_op="mean"))
         self._done_at, self._done_with = trainer.global_step, self.batches
-        trainer.save_checkpoint(self.last)
+        trainer.save_checkpoint(self.last, weights_only=False)
