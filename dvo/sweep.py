@@ -90,7 +90,12 @@ class Sweep:
         )
 
     def label(self, key: str) -> str:
+        """The grid key's prefix in run names: its `labels` entry ("" for none), else its last dotted part."""
         return self.labels.get(key, key.rsplit(".", 1)[-1])
+
+    def column(self, key: str) -> str:
+        """The grid key's column in the summary: its label, or its last dotted part where the label is ""."""
+        return self.label(key) or key.rsplit(".", 1)[-1]
 
     def cells(self, runs_dir: str, extra_args: list[str]) -> list[tuple[dict[str, Any], RunSpec]]:
         """Every grid point with its run."""
@@ -125,7 +130,7 @@ def summary_rows(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]],
     rows = []
     for point, spec in cells:
         split, values = RunResults.read(spec.run).final()
-        row: dict[str, Any] = {sweep.label(k): v for k, v in point.items()}
+        row: dict[str, Any] = {sweep.column(k): v for k, v in point.items()}
         row["run"] = spec.name
         row["status"] = ("finished" if is_finished(spec) else
                          "running elsewhere" if spec.name in elsewhere else "incomplete")

@@ -215,3 +215,17 @@ def test_list_values_name_runs_without_brackets_or_spaces(tmp_path) -> None:
     cells = sweep.Sweep.load(path).cells("runs", [])
     assert [spec.name for _, spec in cells] == ["sizes-size128x192", "sizes-size64x192"]
     assert cells[0][1].arguments("fit")[-2:] == ["--data.init_args.image_size", "[128, 192]"]
+
+
+def test_a_key_without_a_label_prefixes_no_run_name_and_keeps_its_column(tmp_path) -> None:
+    """`labels: {KEY: ""}` leaves the value alone in run names (`ablation-full-seed0`); the summary's column
+    is still named, after the key's last part."""
+    mode = "model.init_args.network.init_args.mode"
+    grid = sweep.Sweep(name="ablation", configs=["conf/demo.yaml"],
+                       grid={mode: ["tracking", "full"], "seed_everything": [0]},
+                       labels={mode: "", "seed_everything": "seed"})
+    cells = grid.cells(str(tmp_path), [])
+    assert [spec.name for _, spec in cells] == ["ablation-tracking-seed0", "ablation-full-seed0"]
+    rows = sweep.summary_rows(grid, cells)
+    assert [(row["mode"], row["seed"], row["status"]) for row in rows] == [("tracking", 0, "incomplete"),
+                                                                           ("full", 0, "incomplete")]
