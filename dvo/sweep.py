@@ -91,11 +91,11 @@ class Sweep:
 
     def label(self, key: str) -> str:
         """The grid key's prefix in run names: its `labels` entry ("" for none), else its last dotted part."""
-        return self.labels.get(key, key.rsplit(".", 1)[-1])
+        return self.labels.get(key, _last_part(key))
 
     def column(self, key: str) -> str:
         """The grid key's column in the summary: its label, or its last dotted part where the label is ""."""
-        return self.label(key) or key.rsplit(".", 1)[-1]
+        return self.label(key) or _last_part(key)
 
     def cells(self, runs_dir: str, extra_args: list[str]) -> list[tuple[dict[str, Any], RunSpec]]:
         """Every grid point with its run."""
@@ -115,6 +115,11 @@ class Sweep:
             )
             out.append((point, spec))
         return out
+
+
+def _last_part(key: str) -> str:
+    """`model.init_args.network.init_args.mode` -> `mode`."""
+    return key.rsplit(".", 1)[-1]
 
 
 def _value_name(value: Any) -> str:
