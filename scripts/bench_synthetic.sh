@@ -115,6 +115,8 @@ tum-probes() {
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_frames256_grid.yaml --runs-dir runs --jobs 2
   # Twice the steps at 256x384, one change against the 256x384 probe (about 190 min a cell).
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_frames256_long.yaml --runs-dir runs --jobs 2
+  # Twice the steps and twice the rooms together at 256x384 (324 sequences; about 100 min a cell, 35 min rendering).
+  $DVO sweep conf/sweeps/evidence_tum_probe_furnished_frames256_rooms.yaml --runs-dir runs --jobs 2
   [ -f runs/evidence_tum_pairs_test/results.json ] || $DVO test "${tum_stage1[@]}" --name evidence_tum_pairs_test \
     --runs_dir runs --wandb false --ckpt_path runs/evidence_tum_pairs-seed0/checkpoints/last.ckpt
   # The untrained network on the furnished 128x192 test set of the last probes, also read at 5 Hz (the rate
