@@ -113,7 +113,7 @@ tum-probes() {
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_frames256.yaml --runs-dir runs --jobs 2
   # The 2x3 grid head at 256x384, one change against the 256x384 probe.
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_frames256_grid.yaml --runs-dir runs --jobs 2
-  # Twice the steps at 256x384, one change against the 256x384 probe (about 190 min a cell).
+  # Twice the steps at 256x384, one change against the 256x384 probe (about 100 min a cell, two side by side).
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_frames256_long.yaml --runs-dir runs --jobs 2
   # Twice the steps and twice the rooms together at 256x384 (324 sequences; about 100 min a cell, 35 min rendering).
   $DVO sweep conf/sweeps/evidence_tum_probe_furnished_frames256_rooms.yaml --runs-dir runs --jobs 2

@@ -2,7 +2,7 @@
 # at 3,000 steps the validation RPE of the 256x384 probe still fell in the last third of the cosine schedule
 # (seed 0: 0.251, 0.240, 0.233 m/s at steps 2,000, 2,500, 3,000), and at 128x192 twice the steps gained about
 # 0.04 m/s. One change against evidence_tum_probe_furnished_frames256 (seeds 0-2): 6,000 steps (cosine over
-# 6,000), the same rooms, frames and stage-0 encoder. About 190 min a cell on the 2-core CPU, two side by side:
+# 6,000), the same rooms, frames and stage-0 encoder. About 100 min a cell on the 2-core CPU, two side by side:
 # it runs across sittings (each cell resumes from its last.ckpt).
 name: evidence_tum_probe_furnished_frames256_long
 configs: [conf/stages/demo_pairs.yaml, conf/experiments/evidence_tum.yaml, conf/experiments/evidence_tum_furnished.yaml]
