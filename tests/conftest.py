@@ -44,6 +44,22 @@ def tiny_synthetic(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
     return {**{k: str(v) for k, v in options.items()}, "cache_dir": str(root / "cache")}
 
 
+@pytest.fixture(scope="session")
+def tiny_run(tiny_synthetic: dict[str, str], tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A run directory of a 3-step demo fit on the tiny synthetic data (width 1/16, windows of 5)."""
+    runs = tmp_path_factory.mktemp("runs")
+    args = ["fit", "--config", str(DEMO_CONFIG), "--name", "tiny", "--runs_dir", str(runs), "--wandb", "false",
+            "--data.init_args.seq_len", "5", "--model.init_args.network.init_args.width", "0.0625",
+            "--trainer.max_steps", "3", "--trainer.val_check_interval", "3", "--trainer.enable_progress_bar", "false",
+            "--trainer.enable_model_summary", "false"]
+    for key, value in tiny_synthetic.items():
+        args += [f"--data.init_args.{key}", value.replace("'", "")]
+    from dvo.cli import main
+
+    assert main(args) == 0
+    return runs / "tiny"
+
+
 def fit_args(data: dict[str, str], runs_dir: Path) -> list[str]:
     """`dvo fit` options of a run that takes seconds: the demo preset on the data options `data` (those of
     `tiny_synthetic`), width 1/16, 6 steps, run directories in `runs_dir`."""

@@ -17,21 +17,11 @@ from dvo.inference import load_module, run_config
 from dvo.lit.prediction import TrajectoryWriter
 from dvo.model import AdaptiveMemoryVO, StreamingVO
 from dvo.trajectory import Trajectory, file_format, read_kitti, read_tum
-from tests.conftest import DEMO_CONFIG
 
 
 @pytest.fixture(scope="module")
-def run(tiny_synthetic: dict[str, str], tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A run directory of a 3-step demo fit on the tiny synthetic data (width 1/16, windows of 5)."""
-    runs = tmp_path_factory.mktemp("runs")
-    args = ["fit", "--config", str(DEMO_CONFIG), "--name", "tiny", "--runs_dir", str(runs), "--wandb", "false",
-            "--data.init_args.seq_len", "5", "--model.init_args.network.init_args.width", "0.0625",
-            "--trainer.max_steps", "3", "--trainer.val_check_interval", "3", "--trainer.enable_progress_bar", "false",
-            "--trainer.enable_model_summary", "false"]
-    for key, value in tiny_synthetic.items():
-        args += [f"--data.init_args.{key}", value.replace("'", "")]
-    assert dvo(args) == 0
-    return runs / "tiny"
+def run(tiny_run: Path) -> Path:
+    return tiny_run
 
 
 def test_window_hook_sees_every_window_once() -> None:

@@ -12,6 +12,12 @@
    correlation) side by side, and writes them to `runs/demo/demo.json`:
    `{"untrained": {"Avg": {...}, "<sequence>": {...}}, "trained": {...}, "wall_s": seconds}`, each entry
    with `t_rel` (%), `r_rel` (deg/100 m), `speed_corr`, `yaw_corr` (null where not measurable).
+4. Checks the networks on real footage (`dvo.real_footage`): the real KITTI 06 sample of `--real-data` with the
+   trained network, its untrained twin and the classic baseline; the real TUM fr1/rpy sample with the shipped
+   TUM-layout network (`--tum-weights`), its twin and the baseline. It prints a second table and writes it
+   under `"real"`: sample -> `trained` | `untrained` | `baseline` -> `speed_ratio`, `speed_spread`,
+   `turn_deg`, `rotation_ratio`, `rot_corr`, `yaw_corr`, `rpe_trans`, `rpe_rot` and the truth's
+   `gt_speed_spread`, `gt_turn_deg` (`dvo.core.motion.footage_figures`); `"real": null` without the folder.
 """
 
 from __future__ import annotations
@@ -25,14 +31,17 @@ from rich.console import Console
 from rich.table import Table
 
 from dvo.errors import ConfigError
+from dvo.inference import load_run
 from dvo.jsonfile import without_nan, write_json
 from dvo.lit.cli import lightning_main
 from dvo.lit.run import RunDir, RunResults
+from dvo.real_footage import REAL_DATA, check, real_table
 
 FIT_ARGUMENTS = True  # `dvo demo -- --trainer.max_steps 20`: to every stage's `dvo fit` and `dvo test`
 CONF = Path("conf/demo.yaml")  # the project's presets, relative to its root (where `make demo` runs)
 PAIRS_CONF = Path("conf/stages/demo_pairs.yaml")
 FLOW_CONF = Path("conf/stages/demo_flow.yaml")
+TUM_WEIGHTS = Path("weights/tum-synthetic.ckpt")  # the shipped TUM-layout network (weights/README.md)
 QUANTITIES = ("t_rel", "r_rel", "speed_corr", "yaw_corr")
 # demo.json's Avg entry: the mean of the sequences (the paper's Avg row) of each quantity.
 AVERAGE_KEYS = {"t_rel": "test/t_rel_avg", "r_rel": "test/r_rel_avg", "speed_corr": "test/speed_corr",
@@ -70,6 +79,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the preset of stage 1 (Tracking on pairs)")
     parser.add_argument("--flow-config", type=Path, default=FLOW_CONF, help="the preset of stage 0 (flow pretraining)")
     parser.add_argument("--runs-dir", default="runs")
+    parser.add_argument("--real-data", type=Path, default=REAL_DATA,
+                        help="the real samples (KITTI 06, TUM fr1/rpy) of the real-footage check")
+    parser.add_argument("--tum-weights", type=Path, default=TUM_WEIGHTS,
+                        help="the TUM-layout network of the real-footage check")
 
 
 def _check_presets(args: argparse.Namespace) -> None:
@@ -79,6 +92,21 @@ def _check_presets(args: argparse.Namespace) -> None:
         if not path.is_file():
             raise ConfigError(f"{path}: preset not found ({option}); run `dvo demo` in the project's root, where "
                               f"conf/ is, or pass {option}")
+
+
+def _real(args: argparse.Namespace, checkpoint: Path, console: Console) -> dict[str, Any] | None:
+    """demo.json's `"real"` (`dvo.real_footage.check`), the table printed; None without the real data."""
+    if not args.real_data.is_dir():
+        console.print(f"real-footage check skipped: no real data at {args.real_data} (--real-data)")
+        return None
+    networks: dict[str, Any] = {"kitti": load_run(checkpoint)}
+    if args.tum_weights.is_file():
+        networks["tum"] = load_run(args.tum_weights)
+    else:
+        console.print(f"no TUM-layout network at {args.tum_weights} (--tum-weights): its rows stay empty")
+    real = check(args.real_data, networks)
+    console.print(real_table(real))
+    return real
 
 
 def run(args: argparse.Namespace) -> int:
@@ -91,21 +119,23 @@ def run(args: argparse.Namespace) -> int:
                                                                          "demo"))
     common = ["--runs_dir", args.runs_dir, *extra]
     final = ["--config", str(args.config), *common]
-    console.print("[bold]1/5[/] evaluating the untrained network (renders the synthetic data on first use)")
+    console.print("[bold]1/6[/] evaluating the untrained network (renders the synthetic data on first use)")
     lightning_main(["test", *final, "--name", untrained.name, "--wandb", "false"])
-    console.print("[bold]2/5[/] stage 0: the encoder learns optical flow on rendered pairs (interrupted? the same "
+    console.print("[bold]2/6[/] stage 0: the encoder learns optical flow on rendered pairs (interrupted? the same "
                   "command resumes)")
     lightning_main(["fit", "--config", str(args.flow_config), *common, "--name", flow.name])
-    console.print("[bold]3/5[/] stage 1: Tracking on random pairs, from stage 0's encoder")
+    console.print("[bold]3/6[/] stage 1: Tracking on random pairs, from stage 0's encoder")
     lightning_main(["fit", "--config", str(args.pairs_config), *common, "--name", pairs.name,
                     "--model.init_args.network.init_args.encoder_weights", str(flow.last_checkpoint)])
-    console.print("[bold]4/5[/] stage 2: the full network on windows, from stage 1's weights")
+    console.print("[bold]4/6[/] stage 2: the full network on windows, from stage 1's weights")
     lightning_main(["fit", *final, "--name", trained.name, "--model.init_args.init_from", str(pairs.root)])
-    console.print("[bold]5/5[/] evaluating the trained network")
+    console.print("[bold]5/6[/] evaluating the trained network")
     lightning_main(["test", *final, "--name", trained.name, "--ckpt_path", str(trained.last_checkpoint)])
     result: dict[str, Any] = {"untrained": summary(RunResults.read(untrained).test),
                               "trained": summary(RunResults.read(trained).test)}
     console.print(_table(result["untrained"], result["trained"]))
+    console.print("[bold]6/6[/] the real-footage check")
+    result["real"] = _real(args, trained.last_checkpoint, console)
     result["wall_s"] = round(time.perf_counter() - start, 1)
     write_json(trained.root / "demo.json", result)
     console.print(f"results: {trained.root / 'demo.json'}")
