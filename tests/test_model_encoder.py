@@ -120,3 +120,22 @@ def test_channels_last_and_compiled_encoder_give_the_same_features_and_keys():
         encoder.compile(backend="aot_eager")
         torch.testing.assert_close(encoder(pairs), plain, rtol=1e-5, atol=1e-6)
     assert list(encoder.state_dict()) == keys
+
+
+def test_local_input_norm_reads_the_texture_of_dark_and_bright_regions_alike() -> None:
+    """The same texture at half the exposure reaches conv1 nearly unchanged; a flat image reaches it as zeros."""
+    from dvo.model.encoder import LOCAL_GAIN, local_contrast
+
+    torch.manual_seed(0)
+    texture = 0.3 + 0.4 * torch.rand(1, 6, 64, 192)
+    bright, dark = local_contrast(texture, 4.0), local_contrast(0.5 * texture, 4.0)
+    assert torch.allclose(bright, dark, atol=0.05 * LOCAL_GAIN)
+    assert bright.std() == pytest.approx(LOCAL_GAIN, rel=0.2)
+    assert local_contrast(torch.full((1, 6, 64, 192), 0.3), 4.0).abs().max() < 1e-4
+    encoder = FlowNetEncoder(width=0.0625, input_norm="local").eval()
+    assert encoder(texture).shape == FlowNetEncoder(width=0.0625).eval()(texture).shape
+
+
+def test_an_unknown_input_norm_is_a_config_error() -> None:
+    with pytest.raises(ConfigError, match="input_norm must be one of 'mean', 'local'"):
+        FlowNetEncoder(width=0.0625, input_norm="clahe")

@@ -6,18 +6,55 @@ load as they are (`load_flownet_weights`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
+from enum import Enum
 from pathlib import Path
 from typing import Any
 
 import torch
+from kornia.filters import gaussian_blur2d
 from torch import nn
 
 from dvo.checkpoint import load_foreign_checkpoint, state_differences
 from dvo.errors import ConfigError
-from dvo.model.layers import conv, init_msra, scaled
+from dvo.model.layers import choice, conv, init_msra, scaled
 
 FLOWNET_MEAN = (0.45, 0.432, 0.411)  # mean RGB colour FlowNetS was trained with, for images in [0, 1]
+
+
+class InputNorm(str, Enum):
+    """How the encoder normalises its input images (docs/model.md, "Input normalisation")."""
+
+    MEAN = "mean"  # minus FlowNetS's mean colour, as FlowNetS was trained (the paper's)
+    LOCAL = "local"  # local contrast normalisation: texture of dark and of bright regions alike
+
+
+LOCAL_SIGMA = 1 / 48  # the Gaussian window of `local_contrast`, a share of the image width (4 px at 192)
+LOCAL_FLOOR = 0.01  # local std (intensities in [0, 1], 2.5 grey levels) below which texture is not amplified further
+LOCAL_GAIN = 0.25  # the normalised values' scale: about the spread of FlowNetS's mean-subtracted input
+
+
+def local_contrast(images: torch.Tensor, sigma: float, floor: float = LOCAL_FLOOR) -> torch.Tensor:
+    """Local contrast normalisation, channel by channel: `(x - mu) / sqrt(var + floor^2) * LOCAL_GAIN`, with
+    mu and var the Gaussian-weighted local mean and variance (window sigma px, mirrored borders).
+
+    The texture of a dark verge and of a bright facade reach the network at the same strength (as a CLAHE of
+    the frames would make them), whatever the exposure of the camera.
+
+    Args:
+        images: (N, C, H, W) in [0, 1].
+        sigma: the window's standard deviation in pixels.
+        floor: local standard deviation below which the contrast is not raised further.
+
+    Returns:
+        (N, C, H, W), about zero-mean, `LOCAL_GAIN` where the local std exceeds `floor`.
+    """
+    k = 2 * math.ceil(3 * sigma) + 1
+    window, spread = (k, k), (sigma, sigma)
+    detail = images - gaussian_blur2d(images, window, spread, border_type="reflect")
+    variance = gaussian_blur2d(detail * detail, window, spread, border_type="reflect")
+    return detail * torch.rsqrt(variance + floor**2) * LOCAL_GAIN
 
 # (name, in channels, out channels, kernel, stride) of FlowNetS conv1..conv6 at width 1.
 FLOWNET_LAYERS = (
@@ -60,12 +97,14 @@ class FlowNetEncoder(nn.Module):
     Args:
         width: multiplier on every channel count (1 gives FlowNetS's 64 ... 1024).
         batch_norm: FlowNetS-BN layers (convs without bias followed by BatchNorm2d).
+        input_norm: "mean" | "local", see `InputNorm`.
     """
 
     mean: torch.Tensor  # (1, 6, 1, 1) buffer
 
-    def __init__(self, width: float = 1.0, batch_norm: bool = False) -> None:
+    def __init__(self, width: float = 1.0, batch_norm: bool = False, input_norm: str = "mean") -> None:
         super().__init__()
+        self.input_norm = choice(InputNorm, input_norm, "input_norm")
         for name, c_in, c_out, k, s in FLOWNET_LAYERS:
             c_in = c_in if name == "conv1" else scaled(c_in, width)
             self.add_module(name, conv(c_in, scaled(c_out, width), k, s, batch_norm))
@@ -85,7 +124,11 @@ class FlowNetEncoder(nn.Module):
         Args:
             pairs: (N, 6, H, W) two RGB images in [0, 1] stacked along channels.
         """
-        x = (pairs - self.mean).contiguous(memory_format=self.memory_format)
+        if self.input_norm is InputNorm.LOCAL:
+            x = local_contrast(pairs, LOCAL_SIGMA * pairs.shape[-1])
+        else:
+            x = pairs - self.mean
+        x = x.contiguous(memory_format=self.memory_format)
         out = []
         for name, *_ in FLOWNET_LAYERS:
             x = getattr(self, name)(x)

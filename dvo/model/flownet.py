@@ -42,12 +42,14 @@ class FlowNetS(nn.Module):
         width: channel multiplier, as in the VO network (the same encoder).
         batch_norm: FlowNetS-BN.
         div_flow: the flows are predicted divided by this (FlowNet's 20).
+        input_norm: the encoder's input normalisation, see `dvo.model.encoder.InputNorm`.
     """
 
-    def __init__(self, width: float = 1.0, batch_norm: bool = False, div_flow: float = DIV_FLOW) -> None:
+    def __init__(self, width: float = 1.0, batch_norm: bool = False, div_flow: float = DIV_FLOW,
+                 input_norm: str = "mean") -> None:
         super().__init__()
         self.div_flow = div_flow
-        self.encoder = FlowNetEncoder(width, batch_norm)
+        self.encoder = FlowNetEncoder(width, batch_norm, input_norm)
         c128, c256, c512, c1024 = (scaled(c, width) for c in (128, 256, 512, 1024))
         c64 = scaled(64, width)
         self.conv6_1 = conv(c1024, c1024, batch_norm=batch_norm)

@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
+from enum import Enum
+from typing import TypeVar
+
 from torch import nn
+
+from dvo.errors import ConfigError
+
+E = TypeVar("E", bound=Enum)
 
 LEAKY_SLOPE = 0.1  # FlowNetS's LeakyReLU slope, used by every conv block of the network
 
@@ -33,3 +40,12 @@ def init_msra(module: nn.Module) -> None:
             nn.init.kaiming_normal_(m.weight, a=LEAKY_SLOPE, nonlinearity="leaky_relu")
             if m.bias is not None:
                 nn.init.zeros_(m.bias)
+
+
+def choice(enum: type[E], value: str, option: str) -> E:
+    """`enum(value)`, or a ConfigError naming `option` and the choices."""
+    try:
+        return enum(value)
+    except ValueError:
+        choices = ", ".join(repr(e.value) for e in enum)
+        raise ConfigError(f"{option} must be one of {choices}, got {value!r}") from None

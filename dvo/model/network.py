@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
-from typing import TypeVar
 
 import torch
 from torch import nn
@@ -21,13 +20,12 @@ from torch import nn
 from dvo.errors import ConfigError
 from dvo.geometry import integrate, pose_from_vec, vec_from_pose
 from dvo.model.encoder import FlowNetEncoder, load_flownet_weights
-from dvo.model.layers import scaled
+from dvo.model.layers import choice, scaled
 from dvo.model.memory import Rule, remember, select
 from dvo.model.refining import AttentionSimilarity, BetaNorm, FirstGuidance, Refining
 from dvo.model.standardize import PoseStats
 from dvo.model.tracking import HeadNorm, Tracking
 
-E = TypeVar("E", bound=Enum)
 HEAD_CHANNELS = 256  # hidden channels of the SE(3) heads at width 1
 # (theta_rot rad, theta_trans m) of the memory selection: numbers, or (B,) tensors, one per window.
 Thresholds = tuple[float | torch.Tensor, float | torch.Tensor]
@@ -88,15 +86,6 @@ def _fp32(x: torch.Tensor) -> torch.autocast:
     return torch.autocast(device_type=x.device.type, enabled=False)
 
 
-def choice(enum: type[E], value: str, option: str) -> E:
-    """`enum(value)`, or a ConfigError naming `option` and the choices."""
-    try:
-        return enum(value)
-    except ValueError:
-        choices = ", ".join(repr(e.value) for e in enum)
-        raise ConfigError(f"{option} must be one of {choices}, got {value!r}") from None
-
-
 class AdaptiveMemoryVO(nn.Module):
     """Deep visual odometry with adaptive memory.
 
@@ -123,6 +112,8 @@ class AdaptiveMemoryVO(nn.Module):
         head_grid: [gh, gw], the SE(3) heads pool into gh x gw cells and see where each feature is; None
             (default) pools globally, see `dvo.model.tracking.SE3Head`.
         encoder_weights: FlowNetS checkpoint loaded into the encoder (`load_flownet_weights`), or None.
+        input_norm: "mean" (FlowNetS's) | "local", how the encoder normalises the frames, see
+            `dvo.model.encoder.InputNorm`.
 
     The heads predict standardised pose vectors; `stats` (`dvo.model.standardize.PoseStats`, buffers saved
     with the weights) turns them into metres and radians, so every output is physical.
@@ -147,6 +138,7 @@ class AdaptiveMemoryVO(nn.Module):
         learn_temperature: bool = False,
         attention_similarity: str = "cosine",
         encoder_weights: str | None = None,
+        input_norm: str = "mean",
     ) -> None:
         super().__init__()
         if width <= 0 or memory_size < 1 or theta_rot < 0 or theta_trans < 0:
@@ -159,7 +151,7 @@ class AdaptiveMemoryVO(nn.Module):
         self.memory_rule = choice(Rule, memory_rule, "memory_rule")
         self.refining_output = choice(RefiningOutput, refining_output, "refining_output")
         self.memory_size, self.theta_rot, self.theta_trans = memory_size, theta_rot, theta_trans
-        self.encoder = FlowNetEncoder(width, batch_norm)
+        self.encoder = FlowNetEncoder(width, batch_norm, input_norm)
         if encoder_weights is not None:
             load_flownet_weights(self.encoder, encoder_weights)
         C, head = self.encoder.out_channels, scaled(HEAD_CHANNELS, width)
