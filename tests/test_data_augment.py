@@ -1,5 +1,7 @@
 """Augmentation: flips mirror the poses exactly (and the scene), reversal inverts them, jitter is per window."""
 
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -8,10 +10,10 @@ from dvo.data import augment
 from dvo.data.augment import Augmentation, flip_window, photometric, reverse_window
 from dvo.data.images import write_rgb
 from dvo.data.sequence import Sequence, SequenceReader
-from dvo.data.synthetic import Scene, make_sequence, render, to_uint8
 from dvo.data.windows import WindowDataset
 from dvo.errors import ConfigError
 from dvo.geometry import relative_poses
+from dvo.render import Scene, make_sequence, render, to_uint8
 from tests.reference import kornia_jitter
 
 SIZE = (24, 40)
@@ -132,3 +134,24 @@ def test_jitter_on_the_cpu_in_chunks_equals_one_pass(monkeypatch):
 def test_jitter_ranges_outside_their_bounds_are_config_errors(name, value):
     with pytest.raises(ConfigError, match=f"augmentation {name} must be in"):
         Augmentation(**{name: value})
+
+
+def test_gamma_and_noise_are_drawn_per_window_and_stay_in_range() -> None:
+    """Gamma moves a window's dark pixels by one factor (the frames of a window alike); the noise differs by
+    frame, the frames stay in [0, 1]; both off by default."""
+    torch.manual_seed(0)
+    images = torch.rand(4, 3, 3, 16, 24)
+    plain = Augmentation(flip_p=0.0, brightness=0.0, contrast=0.0, saturation=0.0, hue=0.0)
+    batch = {"images": images}
+    assert torch.allclose(plain(batch)["images"], images, atol=1e-6)
+    gamma = Augmentation(flip_p=0.0, brightness=0.0, contrast=0.0, saturation=0.0, hue=0.0, gamma=0.7)
+    out = gamma(batch)["images"]
+    exponent = torch.log(out.clamp_min(1e-6)) / torch.log(images.clamp_min(1e-6))
+    per_window = exponent[(images > 0.05) & (images < 0.95)].view(-1)
+    assert per_window.min() >= math.exp(-0.7) - 1e-3 and per_window.max() <= math.exp(0.7) + 1e-3
+    window_0 = exponent[0][(images[0] > 0.05) & (images[0] < 0.95)]
+    assert window_0.std() < 1e-3 and exponent.flatten(1).median(1).values.std() > 0.01
+    noisy = Augmentation(flip_p=0.0, brightness=0.0, contrast=0.0, saturation=0.0, hue=0.0, noise=0.05)
+    flat = {"images": torch.full((2, 3, 3, 16, 24), 0.5)}
+    out = noisy(flat)["images"]
+    assert 0 <= out.min() and out.max() <= 1 and not torch.equal(out[:, 0], out[:, 1])

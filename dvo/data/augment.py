@@ -14,7 +14,10 @@ Always: uint8 images -> float32 in [0, 1]. In training, each switchable and draw
   applied identically to all its frames: kornia.enhance's `adjust_brightness`, `adjust_contrast`,
   `adjust_saturation` and `adjust_hue` in turn (equal to float rounding), computed in one pass (`photometric`)
   and, on the CPU, a few frames at a time so that the pass stays in the cache (5x faster than kornia's four
-  passes over a batch at 256x384, `make bench`).
+  passes over a batch at 256x384, `make bench`);
+* gamma (`gamma` > 0): `x -> x ** g`, g log-uniform in [exp(-gamma), exp(gamma)] per window
+  (kornia.enhance's `adjust_gamma`): the dark regions of real footage lifted or sunk, unlike the offsets above;
+* sensor noise (`noise` > 0): Gaussian noise of a std drawn per window from [0, noise], new in every frame.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import math
 from typing import Any
 
 import torch
+from kornia.enhance import adjust_gamma
 from torch import nn
 
 from dvo.errors import ConfigError
@@ -105,18 +109,23 @@ class Augmentation(nn.Module):
         contrast: contrast factor drawn from [1 - contrast, 1 + contrast].
         saturation: saturation factor drawn from [1 - saturation, 1 + saturation].
         hue: hue shift drawn from [-hue, hue] (radians).
+        gamma: log of the largest gamma factor (0 disables), see the module docstring.
+        noise: the largest std of the sensor noise, intensities in [0, 1] (0 disables).
     """
 
     def __init__(self, flip_p: float = 0.5, reverse_p: float = 0.0, jitter: bool = True, brightness: float = 0.1,
-                 contrast: float = 0.2, saturation: float = 0.2, hue: float = 0.05) -> None:
+                 contrast: float = 0.2, saturation: float = 0.2, hue: float = 0.05, gamma: float = 0.0,
+                 noise: float = 0.0) -> None:
         super().__init__()
         for name, value, top in (("flip_p", flip_p, 1.0), ("reverse_p", reverse_p, 1.0),
                                  ("brightness", brightness, math.inf), ("contrast", contrast, 1.0),
-                                 ("saturation", saturation, 1.0), ("hue", hue, math.pi)):
+                                 ("saturation", saturation, 1.0), ("hue", hue, math.pi), ("gamma", gamma, 2.0),
+                                 ("noise", noise, 1.0)):
             if not 0 <= value <= top:
                 raise ConfigError(f"augmentation {name} must be in [0, {top}], got {value}")
         self.flip_p, self.reverse_p, self.jitter = flip_p, reverse_p, jitter
         self.brightness, self.contrast, self.saturation, self.hue = brightness, contrast, saturation, hue
+        self.gamma, self.noise = gamma, noise
 
     def _jitter(self, images: torch.Tensor) -> torch.Tensor:
         """(B, T, 3, H, W) float -> same, one set of factors per window."""
@@ -130,7 +139,13 @@ class Augmentation(nn.Module):
         x = images.flatten(0, 1)
         n = max(1, CPU_CHUNK_PIXELS // (x.shape[-2] * x.shape[-1])) if x.device.type == "cpu" else len(x)
         parts = zip(x.split(n), *(f.split(n) for f in factors), strict=True)
-        return torch.cat([photometric(*part) for part in parts]).view_as(images)
+        x = torch.cat([photometric(*part) for part in parts])
+        if self.gamma > 0:
+            x = adjust_gamma(x, torch.exp(draw(self.gamma, 0.0)).to(x.dtype))
+        if self.noise > 0:
+            spread = draw(self.noise / 2, self.noise / 2).to(x.dtype).view(-1, 1, 1, 1)
+            x = (x + spread * torch.randn_like(x)).clamp(0, 1)
+        return x.view_as(images)
 
     def forward(self, batch: dict[str, Any], train: bool = True) -> dict[str, Any]:
         """Augment a collated batch of windows (docs/architecture.md); `train=False` only converts images."""
