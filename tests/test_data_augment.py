@@ -154,4 +154,4 @@ def test_gamma_and_noise_are_drawn_per_window_and_stay_in_range() -> None:
     noisy = Augmentation(flip_p=0.0, brightness=0.0, contrast=0.0, saturation=0.0, hue=0.0, noise=0.05)
     flat = {"images": torch.full((2, 3, 3, 16, 24), 0.5)}
     out = noisy(flat)["images"]
-    assert 0 <= out.min() and out.max() <= 1 and not torch.equal(out[:, 0], out[:, 1])
+    assert out.min() >= 0 and out.max() <= 1 and not torch.equal(out[:, 0], out[:, 1])
