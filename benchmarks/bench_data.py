@@ -17,8 +17,8 @@ from dvo.data import kitti
 from dvo.data.augment import Augmentation
 from dvo.data.cache import FrameCache
 from dvo.data.sequence import SequenceReader
-from dvo.data.synthetic import generate, make_sequence, render
 from dvo.data.windows import WindowDataset
+from dvo.render import generate, make_sequence, render
 from tests.reference import kornia_jitter, nearest_boxes
 
 KITTI_ROOT = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "kitti" / "dataset"

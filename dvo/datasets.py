@@ -32,7 +32,7 @@ if TYPE_CHECKING:
 
     from dvo.core.trajectory import Trajectory
     from dvo.data.sequence import Sequence
-    from dvo.data.synthetic import SyntheticSequence
+    from dvo.render.sequence import SyntheticSequence
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ RPE = Evaluation("rpe_trans", "Pooled (all pairs)", AlignMode.SE3)
 
 @dataclass(frozen=True)
 class SyntheticLayout:
-    """How `dvo.data.synthetic` renders a dataset's on-disk layout.
+    """How `dvo.render` renders a dataset's on-disk layout.
 
     Attributes:
         prefix: sequence i of a rendered dataset is named `<prefix>NN` (NN = i:02d).
@@ -154,9 +154,9 @@ def _list_kitti(root: Path) -> list[str]:
 
 
 def _write_kitti_synthetic(root: Path, index: int, sequence: SyntheticSequence) -> Path:
-    from dvo.data import synthetic
+    from dvo.render import writers
 
-    return synthetic.write_kitti_sequence(root, f"{index:02d}", sequence)
+    return writers.write_kitti_sequence(root, f"{index:02d}", sequence)
 
 
 def _read_tum(root: Path, name: str, camera: str, missing_gt: str) -> Sequence:
@@ -172,10 +172,10 @@ def _list_tum(root: Path) -> list[str]:
 
 
 def _write_tum_synthetic(root: Path, index: int, sequence: SyntheticSequence) -> Path:
-    from dvo.data import synthetic
+    from dvo.render import writers
 
-    epoch = synthetic.TUM_EPOCH + index * synthetic.TUM_SEQUENCE_GAP  # stamps of different sequences never meet
-    return synthetic.write_tum_sequence(root, f"{index:02d}", sequence, epoch)
+    epoch = writers.TUM_EPOCH + index * writers.TUM_SEQUENCE_GAP  # stamps of different sequences never meet
+    return writers.write_tum_sequence(root, f"{index:02d}", sequence, epoch)
 
 
 KITTI = DatasetProfile(

@@ -16,7 +16,8 @@ from matplotlib.path import Path as Polygon
 from dvo.cli import main as dvo
 from dvo.data import kitti, tum
 from dvo.data.images import read_rgb
-from dvo.data.synthetic import (
+from dvo.errors import ConfigError
+from dvo.render import (
     Scene,
     SyntheticSequence,
     car_motion,
@@ -25,7 +26,6 @@ from dvo.data.synthetic import (
     render,
     write_kitti_sequence,
 )
-from dvo.errors import ConfigError
 from tests.reference import nearest_boxes
 
 SIZE = (60, 96)
@@ -132,7 +132,7 @@ def test_cli_rejects_bad_options(tmp_path):
 
 
 def test_parallel_rendering_writes_the_same_files(tmp_path) -> None:
-    from dvo.data.synthetic import generate
+    from dvo.render import generate
 
     for workers in (1, 2):
         generate(tmp_path / f"w{workers}", "kitti", 2, 4, (16, 48), 3, "car", workers=workers)
@@ -161,7 +161,7 @@ def test_render_workers_end_with_a_killed_render(tmp_path) -> None:
     marker = f"DVO_TEST_RENDER={tmp_path.name}"
     env = {**os.environ, "DVO_TEST_RENDER": tmp_path.name}
     out = tmp_path / "rooms"
-    render = (f"from dvo.data.synthetic import generate; generate({str(out)!r}, 'tum', 4, 400, (64, 96), 0, "
+    render = (f"from dvo.render import generate; generate({str(out)!r}, 'tum', 4, 400, (64, 96), 0, "
               "'handheld', workers=2)")
     proc = subprocess.Popen([sys.executable, "-c", render], env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
@@ -225,11 +225,11 @@ def test_render_step_writes_the_frames_a_frame_step_reads(tmp_path) -> None:
     `frame_step` k reads from the full footage (files, stamps, poses); the datamodule names its folder."""
     import json
 
-    from dvo.data import synthetic
     from dvo.data.datamodules import SyntheticDataModule, every
+    from dvo.render import jobs
 
-    synthetic.generate(tmp_path / "full", "tum", 1, 10, (16, 24), 5, "handheld", workers=1, room_objects=6)
-    synthetic.generate(tmp_path / "every3", "tum", 1, 10, (16, 24), 5, "handheld", workers=1, room_objects=6,
+    jobs.generate(tmp_path / "full", "tum", 1, 10, (16, 24), 5, "handheld", workers=1, room_objects=6)
+    jobs.generate(tmp_path / "every3", "tum", 1, 10, (16, 24), 5, "handheld", workers=1, room_objects=6,
                        render_step=3)
     full, stepped = (tum.read_sequence(tmp_path / name / "rgbd_dataset_synth_00", "error")
                      for name in ("full", "every3"))
@@ -245,22 +245,22 @@ def test_render_step_writes_the_frames_a_frame_step_reads(tmp_path) -> None:
         "": "tum-handheld-4x300-64x192-seed0-tl0-obj48-every3",
         "test-": "tum-handheld-2x300-64x192-seed1-tl0-obj48-every3"}
     # an interrupted render of a version that recorded no render_step resumes as render_step 1
-    record = tmp_path / "old" / synthetic.RENDERED_DIR / synthetic.SETTINGS_FILE
+    record = tmp_path / "old" / jobs.RENDERED_DIR / jobs.SETTINGS_FILE
     record.parent.mkdir(parents=True)
     settings = {"layout": "tum", "sequences": 1, "frames": 10, "size": [16, 24], "seed": 5, "motion": "handheld",
                 "textureless_fraction": 0.0, "room_objects": 6}
     record.write_text(json.dumps(settings))
-    synthetic.generate(tmp_path / "old", "tum", 1, 10, (16, 24), 5, "handheld", workers=1, room_objects=6, resume=True)
+    jobs.generate(tmp_path / "old", "tum", 1, 10, (16, 24), 5, "handheld", workers=1, room_objects=6, resume=True)
     assert len(tum.read_sequence(tmp_path / "old" / "rgbd_dataset_synth_00", "error")) == 10
 
 
 def test_an_interrupted_generate_resumes_to_the_same_files(tmp_path, monkeypatch) -> None:
     """Stopped in its third sequence, `generate(resume=True)` keeps the two finished ones and renders the rest:
     the files equal an uninterrupted run's, and no marks are left."""
-    from dvo.data import synthetic
+    from dvo.render import jobs
 
-    synthetic.generate(tmp_path / "whole", "tum", 4, 4, (16, 48), 3, "handheld", workers=1)
-    make, calls = synthetic.make_sequence, []
+    jobs.generate(tmp_path / "whole", "tum", 4, 4, (16, 48), 3, "handheld", workers=1)
+    make, calls = jobs.make_sequence, []
 
     def stopped_in_the_third(*args, **kwargs):
         calls.append(args[3])  # the seed
@@ -268,18 +268,18 @@ def test_an_interrupted_generate_resumes_to_the_same_files(tmp_path, monkeypatch
             raise KeyboardInterrupt
         return make(*args, **kwargs)
 
-    monkeypatch.setattr(synthetic, "make_sequence", stopped_in_the_third)
+    monkeypatch.setattr(jobs, "make_sequence", stopped_in_the_third)
     with pytest.raises(KeyboardInterrupt):
-        synthetic.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 3, "handheld", workers=1)
-    marks = sorted(p.name for p in (tmp_path / "resumed" / synthetic.RENDERED_DIR).iterdir())
-    assert marks == ["0", "1", synthetic.SETTINGS_FILE]
+        jobs.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 3, "handheld", workers=1)
+    marks = sorted(p.name for p in (tmp_path / "resumed" / jobs.RENDERED_DIR).iterdir())
+    assert marks == ["0", "1", jobs.SETTINGS_FILE]
     with pytest.raises(ConfigError, match="not empty"):  # without resume a non-empty folder is refused
-        synthetic.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 3, "handheld", workers=1)
+        jobs.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 3, "handheld", workers=1)
     with pytest.raises(ConfigError, match=r"other settings is there \(seed 3 -> 4\)"):
-        synthetic.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 4, "handheld", workers=1, resume=True)
+        jobs.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 4, "handheld", workers=1, resume=True)
     calls.clear()
-    monkeypatch.setattr(synthetic, "make_sequence", lambda *a, **k: (calls.append(a[3]), make(*a, **k))[1])
-    written = synthetic.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 3, "handheld", workers=1, resume=True)
+    monkeypatch.setattr(jobs, "make_sequence", lambda *a, **k: (calls.append(a[3]), make(*a, **k))[1])
+    written = jobs.generate(tmp_path / "resumed", "tum", 4, 4, (16, 48), 3, "handheld", workers=1, resume=True)
     assert calls == [3002, 3003] and [p.name for p in written] == ["rgbd_dataset_synth_02", "rgbd_dataset_synth_03"]
     files = sorted(p.relative_to(tmp_path / "whole") for p in (tmp_path / "whole").rglob("*"))
     assert files == sorted(p.relative_to(tmp_path / "resumed") for p in (tmp_path / "resumed").rglob("*"))

@@ -183,9 +183,9 @@ def test_render_once_resumes_an_interrupted_render_only_when_asked(tmp_path, res
 
 def test_an_interrupted_synthetic_render_resumes(tmp_path, monkeypatch):
     """The DataModule's render, stopped after its first sequence, renders only the others the next time."""
-    from dvo.data import synthetic
+    from dvo.render import jobs
 
-    make, calls = synthetic.make_sequence, []
+    make, calls = jobs.make_sequence, []
 
     def counted(*args, **kwargs):
         calls.append(args[3])
@@ -193,8 +193,8 @@ def test_an_interrupted_synthetic_render_resumes(tmp_path, monkeypatch):
             raise KeyboardInterrupt
         return make(*args, **kwargs)
 
-    monkeypatch.setattr(synthetic, "make_sequence", counted)
-    monkeypatch.setattr(synthetic.os, "cpu_count", lambda: 1)  # render in this process, where the patch is
+    monkeypatch.setattr(jobs, "make_sequence", counted)
+    monkeypatch.setattr(jobs.os, "cpu_count", lambda: 1)  # render in this process, where the patch is
     options = {"root": str(tmp_path / "synth"), "sequences": 3, "frames": 4, "image_size": [16, 32], "seq_len": 3,
                "cache_dir": None}
     interrupt = True

@@ -83,7 +83,7 @@ def test_the_format_reads_back_what_it_writes(name: str, tmp_path) -> None:
 
 @pytest.mark.parametrize("name", SYNTHETIC_LAYOUTS)
 def test_a_synthetic_layout_is_what_the_dataset_reader_lists_and_reads(name: str, tmp_path) -> None:
-    from dvo.data.synthetic import make_sequence
+    from dvo.render import make_sequence
 
     frames = 3
     synthetic_layout(name).write(tmp_path, 0, make_sequence(frames, (16, 24), "car", seed=0))
@@ -103,9 +103,9 @@ def test_an_unknown_dataset_is_a_one_line_error_naming_the_known_ones() -> None:
 
 def test_choice_lists_come_from_the_registry() -> None:
     from dvo.cli.arguments import DATASETS
-    from dvo.data.synthetic import LAYOUTS
     from dvo.evaluation import FORMATS, POOLED_LABEL
     from dvo.lit.vo_module import PAPER_ROTATION_WEIGHT
+    from dvo.render import LAYOUTS
     from dvo.trajectory import FORMATS as WRITE_FORMATS
 
     assert DATASETS == FORMATS == LAYOUTS == ("kitti", "tum") and WRITE_FORMATS == ("auto", "kitti", "tum")

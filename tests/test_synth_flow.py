@@ -10,8 +10,8 @@ import torch.nn.functional as F
 from dvo.cli import main
 from dvo.data.chairs import ChairsDataset, read_flo
 from dvo.data.images import read_rgb
-from dvo.data.synthetic import flow_mask, flow_pair, flow_sequence, optical_flow, render
 from dvo.geometry import inverse, make_pose
+from dvo.render import flow_mask, flow_pair, flow_sequence, optical_flow, render
 
 WARP_SIZE = (128, 384)  # bilinear resampling of the textures is accurate from about this size on
 CLI_SIZE = (32, 96)

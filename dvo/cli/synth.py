@@ -18,8 +18,8 @@ import argparse
 import time
 
 from dvo.cli.arguments import fraction, parse_size, positive_int
-from dvo.data.synthetic import LAYOUTS, MOTIONS, generate, generate_flow
 from dvo.errors import ConfigError
+from dvo.render import LAYOUTS, MOTIONS, generate, generate_flow
 
 DEFAULT_PAIRS = 100
 

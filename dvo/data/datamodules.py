@@ -42,12 +42,12 @@ from dvo.data.chairs import ChairsDataset
 from dvo.data.kitti import KITTI_TEST, KITTI_TRAIN
 from dvo.data.resumable import EpochSampler, ResumableDataLoader
 from dvo.data.sequence import Sequence, SequenceReader
-from dvo.data.synthetic import generate, generate_flow
 from dvo.data.tum import TUM_TEST, TUM_TRAIN
 from dvo.data.windows import WindowDataset
 from dvo.datasets import profile, synthetic_layout
 from dvo.errors import ConfigError, DataError
 from dvo.geometry import inverse, relative_poses
+from dvo.render import generate, generate_flow
 
 SPLITS = ("train", "val", "test")
 TUM_IMAGE_SIZE = [384, 512]  # H, W: 640x480 frames scaled to multiples of 64 for FlowNetS
@@ -327,7 +327,7 @@ class SyntheticDataModule(VODataModule):
         test_seed: generation seed of the test set (default `seed + 1`; must differ from `seed`).
         test_textureless_fraction: that of the test set (default `textureless_fraction`).
         room_objects: furniture boxes of each hand-held room, training and test sets (default 14,
-            `dvo.data.synthetic.ROOM_OBJECTS`); hand-held motion only.
+            `dvo.render.scenes.ROOM_OBJECTS`); hand-held motion only.
         render_step: render only every k-th frame of each sequence's `frames` (training and test sets): the
             frames `frame_step: k` reads from the full footage, the same rooms and paths, at 1/k of the
             rendering time; read them with `frame_step: 1` (`train_phases` has no other phases to take).
@@ -390,7 +390,7 @@ TEST_PREFIX = "test-"  # names of the separate synthetic test set's sequences
 
 
 def synthetic_names(layout: str, count: int) -> list[str]:
-    """The names `dvo.data.synthetic.generate` gives `count` sequences of `layout`."""
+    """The names `dvo.render.generate` gives `count` sequences of `layout`."""
     prefix = synthetic_layout(layout).prefix
     return [f"{prefix}{i:02d}" for i in range(count)]
 
@@ -516,7 +516,7 @@ class SyntheticFlowDataModule(ChairsDataModule):
         motion: "car" or "handheld".
         gap: frames between the two images of a pair.
         batch_size, num_workers: see `ChairsDataModule`.
-        room_objects: furniture boxes of each hand-held room (default 14, `dvo.data.synthetic.ROOM_OBJECTS`);
+        room_objects: furniture boxes of each hand-held room (default 14, `dvo.render.scenes.ROOM_OBJECTS`);
             hand-held motion only.
     """
 

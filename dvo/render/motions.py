@@ -1,0 +1,84 @@
+"""Camera motions: a car-like path at 10 Hz (KITTI) and a hand-held one at about 30 Hz (TUM RGB-D).
+
+Both return camera-to-world poses (first pose = identity) and timestamps drawn from a numpy generator,
+so a motion is a function of its seed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+
+from dvo.geometry import euler_to_rotmat, make_pose
+
+KITTI_RATE = 10.0  # Hz
+TUM_RATE = 30.0  # Hz
+MAX_CAR_SPEED = 25.0  # m/s
+CAR_ACCELERATION = 3.0  # m/s^2, the most the speed changes per second
+TURN_SPEED = 10.0  # m/s, the most a car drives through a turn
+
+
+def _smooth(rng: np.random.Generator, n: int, span: int, scale: float) -> np.ndarray:
+    """(n,) zero-mean random signal smoothed over about `span` samples, std about `scale`."""
+    noise = rng.standard_normal(n + 4 * span)
+    kernel = np.exp(-0.5 * (np.arange(-2 * span, 2 * span + 1) / span) ** 2)
+    signal = np.convolve(noise, kernel / np.sqrt((kernel**2).sum()), mode="valid")[:n]
+    return scale * signal
+
+
+def _poses(positions: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """(N, 3) positions and (N, 3) x-y-z Euler angles -> (N, 4, 4) float64 camera-to-world poses."""
+    R = euler_to_rotmat(torch.from_numpy(angles), "xyz")
+    return make_pose(R, torch.from_numpy(positions)).numpy()
+
+
+def car_motion(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Car-like trajectory at 10 Hz: speeds up to 25 m/s, straight stretches and turns of 30-90 degrees,
+    small pitch and roll. Returns poses (n, 4, 4) float64 (first pose = identity) and timestamps (n,)."""
+    dt = 1 / KITTI_RATE
+    speed = np.empty(n)
+    yaw_rate = np.zeros(n)
+    limit = np.full(n, MAX_CAR_SPEED)
+    start = 0
+    while start < n:
+        length = int(rng.integers(30, 90))
+        if rng.random() < 0.5:  # a turn over part of the segment
+            duration = int(rng.integers(20, 50))
+            angle = math.radians(rng.uniform(30, 90)) * rng.choice([-1, 1])
+            lo = start + int(rng.integers(0, max(1, length - duration)))
+            profile = np.sin(np.linspace(0, math.pi, duration)) ** 2
+            yaw_rate[lo : lo + duration] = (angle * profile / (profile.sum() * dt))[: max(0, n - lo)]
+            limit[max(0, lo - 20) : lo + duration] = TURN_SPEED
+        target = rng.uniform(3, MAX_CAR_SPEED)
+        for i in range(start, min(n, start + length)):
+            previous = speed[i - 1] if i else target
+            goal = min(target, limit[i])
+            speed[i] = previous + np.clip(goal - previous, -CAR_ACCELERATION * dt, CAR_ACCELERATION * dt)
+        start += length
+    yaw = np.concatenate([[0.0], np.cumsum(yaw_rate[:-1] * dt)])
+    steps = speed[:-1, None] * dt * np.stack([np.sin(yaw[:-1]), np.zeros(n - 1), np.cos(yaw[:-1])], -1)
+    positions = np.concatenate([np.zeros((1, 3)), np.cumsum(steps, axis=0)])
+    wobble = math.radians(0.5)
+    angles = np.stack([_smooth(rng, n, 10, wobble), yaw, _smooth(rng, n, 10, wobble)], -1)
+    angles[0] = 0
+    angles[:, 0] -= angles[0, 0]
+    poses = _poses(positions, angles)
+    return poses, np.arange(n) * dt
+
+
+def handheld_motion(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Hand-held trajectory at about 30 Hz: smooth 6-DoF motion inside a room with occasional abrupt
+    jumps (a few cm and degrees within two frames). Returns poses (n, 4, 4) float64 and timestamps (n,)."""
+    span = int(TUM_RATE)
+    jumps = rng.random(n) < 1 / 100
+    jump_t = np.cumsum(jumps[:, None] * rng.uniform(-0.1, 0.1, (n, 3)), axis=0)
+    jump_r = np.cumsum(jumps[:, None] * np.radians(rng.uniform(-8, 8, (n, 3))), axis=0)
+    positions = np.stack([_smooth(rng, n, span, 0.5), _smooth(rng, n, span, 0.15), _smooth(rng, n, span, 0.5)], -1)
+    angles = np.stack([_smooth(rng, n, span, math.radians(10)), _smooth(rng, n, 2 * span, math.radians(40)),
+                       _smooth(rng, n, span, math.radians(8))], -1)
+    positions, angles = positions + jump_t, angles + jump_r
+    jitter = rng.uniform(-0.002, 0.002, n)
+    timestamps = np.arange(n) / TUM_RATE + jitter - jitter[0]
+    return _poses(positions - positions[0], angles), timestamps
