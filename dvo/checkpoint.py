@@ -42,6 +42,11 @@ class CheckpointError(ConfigError):
 ZIP_MAGIC = b"PK\x03\x04"  # the start of a file `torch.save` writes (a zip archive)
 PICKLE_MAGIC = b"\x80"  # the start of a pickle (protocol 2 and later), as the legacy `torch.save` format
 RUN_CHECKPOINT_KEYS = ("state_dict", "global_step", "pytorch-lightning_version")  # of every `dvo fit` checkpoint
+WEIGHTS_FORMAT = "dvo-weights"  # the `format` of a self-contained weights file (`dvo weights pack`, dvo.weights)
+WEIGHTS_VERSION = 1  # the newest layout of a weights file this code reads
+# the entries of a weights file: `format`, `version`, the network's `state_dict`, the run `config` it rebuilds from,
+# its `camera` (`dvo.data.camera.Camera.to_dict`, or None) and `provenance` (global_step, dvo_version, created)
+WEIGHTS_KEYS = ("format", "version", "state_dict", "config", "camera", "provenance")
 
 
 def _damage(path: Path, head: bytes) -> str | None:
@@ -99,6 +104,23 @@ def load_run_checkpoint(path: str | Path) -> dict[str, Any]:
     if missing := [k for k in RUN_CHECKPOINT_KEYS if not isinstance(checkpoint, dict) or k not in checkpoint]:
         raise CheckpointError(f"{path}: not a dvo checkpoint: no {', '.join(missing)} (`dvo fit` writes them)")
     return checkpoint
+
+
+def is_weights_file(checkpoint: Any, path: str | Path) -> bool:
+    """Whether a loaded `checkpoint` is a weights file (`WEIGHTS_FORMAT`) rather than a checkpoint of `dvo fit`.
+
+    Raises:
+        CheckpointError: it says it is one but lacks entries of `WEIGHTS_KEYS`, or a newer dvo wrote it.
+    """
+    if not (isinstance(checkpoint, dict) and checkpoint.get("format") == WEIGHTS_FORMAT):
+        return False
+    if missing := [k for k in WEIGHTS_KEYS if k not in checkpoint]:
+        raise CheckpointError(f"{path}: incomplete weights file: no {', '.join(missing)} "
+                              "(`dvo weights pack` writes them)")
+    if not isinstance(checkpoint["version"], int) or checkpoint["version"] > WEIGHTS_VERSION:
+        raise CheckpointError(f"{path}: weights file of version {checkpoint['version']}, this dvo reads up to "
+                              f"{WEIGHTS_VERSION} (upgrade dvo)")
+    return True
 
 
 @dataclass

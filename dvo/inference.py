@@ -1,17 +1,21 @@
-"""Inference from checkpoints of `dvo fit`: the module rebuilt from its run, whole sequences streamed through it.
+"""Inference from checkpoints of `dvo fit` and weights files: the module rebuilt, whole sequences streamed through it.
 
-`load_module` rebuilds the network from the run's `config.yaml` beside `checkpoints/` (or a given config) and
-loads its weights with `weights_only=True`. `predict_reader` reads the frames of a sequence in chunks
-(`SequenceReader.frames`) and streams them through `StreamingVO`, so memory stays flat however long the
-sequence; sequences without ground truth (KITTI 11-21) work alike. `write_prediction` writes `<seq>.txt`
+`load_network` rebuilds the network from the run's `config.yaml` beside `checkpoints/` (or a given config), or
+from the configuration a weights file of `dvo weights pack` holds (`dvo.weights`: no run folder needed), and
+loads its weights with `weights_only=True`; with it comes the network's camera (`trained_camera`).
+`predict_reader` reads the frames of a sequence in chunks (`SequenceReader.frames`, or a video's) and streams
+them through `StreamingVO`, so memory stays flat however long the sequence; sequences without ground truth
+(KITTI 11-21) work alike. `write_prediction` writes `<seq>.txt`
 (KITTI: one pose per frame; TUM: the frames' timestamps), `<seq>.json` (frames, seconds, frames/s, resident
-memory every `RSS_EVERY` frames) and, with the attention recorded, `<seq>_attention.npz` (`dvo.attention`).
+memory every `RSS_EVERY` frames) and, with the attention recorded, `<seq>_attention.npz` (`dvo.attention`);
+`write_footage_prediction` writes a user's footage as `trajectory.txt`, `.json` and a top view `.png`.
 `dvo predict-seq` (`dvo.cli.predict_seq`), `dvo export` and `dvo report` use them.
 """
 
 from __future__ import annotations
 
 import copy
+import inspect
 import json
 import resource
 import time
@@ -26,9 +30,11 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColum
 from rich.text import Text
 
 from dvo.attention import AttentionRecorder
-from dvo.checkpoint import load_foreign_checkpoint
-from dvo.data.sequence import SequenceReader
-from dvo.errors import DataError
+from dvo.checkpoint import is_weights_file, load_foreign_checkpoint
+from dvo.data.camera import Camera
+from dvo.data.footage import FOOTAGE_FORMAT, FOOTAGE_PLANE
+from dvo.data.sequence import FrameSource
+from dvo.errors import ConfigError, DataError
 from dvo.lit.vo_module import VOModule
 from dvo.model.streaming import StreamingVO
 from dvo.trajectory import Trajectory, write_trajectory
@@ -86,42 +92,95 @@ def instantiate(raw: dict[str, Any], key: str, base: type) -> Any:
 
 
 def load_module(ckpt: str | Path, config: Path | None = None, device: str = "cpu") -> VOModule:
-    """The `VOModule` of a checkpoint of `dvo fit`, in eval mode on `device`: `load_run`'s module."""
-    return load_run(ckpt, config, device)[0]
+    """The `VOModule` of a checkpoint of `dvo fit` or a weights file, in eval mode on `device`."""
+    return load_network(ckpt, config, device).module
 
 
 def load_run(ckpt: str | Path, config: Path | None = None, device: str = "cpu") -> tuple[VOModule, dict[str, Any]]:
-    """The `VOModule` of a checkpoint of `dvo fit`, in eval mode on `device`, and the run configuration it was
-    built from (`run_config`).
+    """`load_network`'s module and run configuration, for the callers that need nothing else."""
+    network = load_network(ckpt, config, device)
+    return network.module, network.config
 
-    The module is built from the run configuration (`config.yaml` beside `checkpoints/`) and the weights
-    are read with `weights_only=True`, so a checkpoint from elsewhere never runs code on loading
-    (`VOModule.load_from_checkpoint` would unpickle the whole file).
+
+@dataclass
+class LoadedNetwork:
+    """A trained network ready to predict.
+
+    Attributes:
+        module: the `VOModule`, in eval mode.
+        config: the run configuration it was built from (`run_config`).
+        camera: the camera of the frames it trained on (`trained_camera`), None when they had no single one.
+    """
+
+    module: VOModule
+    config: dict[str, Any]
+    camera: Camera | None
+
+
+def load_network(ckpt: str | Path, config: Path | None = None, device: str = "cpu") -> LoadedNetwork:
+    """The network of a checkpoint of `dvo fit` or of a weights file (`dvo.weights`), on `device`.
+
+    A checkpoint's module is built from its run configuration (`config`, else `config.yaml` beside
+    `checkpoints/`); a weights file holds its configuration and camera, so it needs no run folder (and takes
+    no `config`). The weights are read with `weights_only=True`, so a file from elsewhere never runs code on
+    loading (`VOModule.load_from_checkpoint` would unpickle the whole file).
     An `eval_seq_len` left to the datamodule becomes the run's training window length, as in `dvo fit`.
+
+    Raises:
+        DataError: the file or the run configuration is missing, or the weights do not fit its network.
+        ConfigError: a `config` for a weights file.
+        CheckpointError: the file is not a readable weights-only checkpoint.
     """
     ckpt = Path(ckpt)
     if not ckpt.is_file():
         raise DataError(f"{ckpt}: checkpoint not found")
-    raw = run_config(ckpt, config)
-    module = instantiate(without_initial_weights(raw), "model", L.LightningModule)
-    if module.hparams.get("eval_seq_len") is None:
-        module.hparams.eval_seq_len = (raw.get("data") or {}).get("init_args", {}).get("seq_len")
     state = load_foreign_checkpoint(ckpt)
     if "state_dict" not in state:
         raise DataError(f"{ckpt}: not a Lightning checkpoint (no state_dict)")
+    if is_weights_file(state, ckpt):
+        if config is not None:
+            raise ConfigError(f"{ckpt}: a weights file holds its run configuration; --config is for checkpoints of "
+                              "`dvo fit`")
+        raw, camera, where = state["config"], state["camera"] and Camera.from_dict(state["camera"]), ckpt
+    else:
+        raw = run_config(ckpt, config)
+        camera, where = trained_camera(raw), config or ckpt.parent.parent / CONFIG_NAME
+    module = instantiate(without_initial_weights(raw), "model", L.LightningModule)
+    if module.hparams.get("eval_seq_len") is None:
+        module.hparams.eval_seq_len = (raw.get("data") or {}).get("init_args", {}).get("seq_len")
     try:
         module.load_state_dict(state["state_dict"])
     except RuntimeError as err:  # missing, unexpected or mis-shaped tensors: torch lists them
-        where = config or ckpt.parent.parent / CONFIG_NAME
         raise DataError(f"{ckpt}: the weights do not fit the network of {where} (width, mode, batch_norm, "
                         f"head_norm?): {' '.join(str(err).split())[:600]}") from None
-    return module.to(device).eval(), raw
+    return LoadedNetwork(module.to(device).eval(), raw, camera)
 
 
 def trained_size(raw: dict[str, Any]) -> tuple[int, int] | None:
     """(H, W) of the frames the run trained on, from its data section, or None."""
     size = (raw.get("data") or {}).get("init_args", {}).get("image_size")
     return tuple(size) if size else None
+
+
+SYNTHETIC_DATA = "dvo.data.datamodules.SyntheticDataModule"  # the class_path of rendered training data
+
+
+def trained_camera(raw: dict[str, Any]) -> Camera | None:
+    """The camera of the frames a run trained on: for rendered data (`SYNTHETIC_DATA`) the renderer's
+    (`dvo.render.default_intrinsics` at the training size with the motion's focal ratio); None for real
+    footage, whose cameras differ from sequence to sequence (its frames were resized, their intrinsics scaled).
+    Settings the data section leaves out take the datamodule's defaults."""
+    data = raw.get("data") or {}
+    if data.get("class_path") != SYNTHETIC_DATA:
+        return None
+    from dvo import render  # the renderer, only for rendered data
+    from dvo.data.datamodules import SYNTH_IMAGE_SIZE, SyntheticDataModule
+
+    defaults = {name: p.default for name, p in inspect.signature(SyntheticDataModule).parameters.items()}
+    settings = {**defaults, **(data.get("init_args") or {})}
+    H, W = settings["image_size"] or SYNTH_IMAGE_SIZE
+    focal_ratio = render.MOTIONS[settings["motion"]][2]
+    return Camera(render.default_intrinsics((H, W), focal_ratio), (H, W))
 
 
 def rss_mb() -> float:
@@ -166,7 +225,7 @@ class Prediction:
                 "rss_mb": {str(k): v for k, v in self.rss_mb.items()}}
 
 
-def predict_reader(module: VOModule, reader: SequenceReader, seq_len: int | None = None, chunk: int = CHUNK,
+def predict_reader(module: VOModule, reader: FrameSource, seq_len: int | None = None, chunk: int = CHUNK,
                    attention: bool = False, progress: Progress | None = None) -> Prediction:
     """Stream a whole sequence through the network, `chunk` frames at a time.
 
@@ -202,10 +261,26 @@ def predict_reader(module: VOModule, reader: SequenceReader, seq_len: int | None
     return Prediction(Trajectory(T_w, reader.timestamps.double()), time.perf_counter() - start, samples, recorder)
 
 
-def write_prediction(out: Path, name: str, prediction: Prediction, fmt: str) -> Path:
-    """`out/<name>.txt`, `out/<name>.json` and, with attention, `out/<name>_attention.npz`; returns the .txt."""
-    path = write_trajectory(out / f"{name}.txt", prediction.trajectory, fmt)
-    (out / f"{name}.json").write_text(json.dumps(prediction.summary(name), indent=2) + "\n")
+def write_prediction(out: Path, name: str, prediction: Prediction, fmt: str, stem: str | None = None) -> Path:
+    """`out/<stem>.txt`, `out/<stem>.json` (the summary of sequence `name`) and, with attention,
+    `out/<stem>_attention.npz`, `stem` defaulting to `name`; returns the .txt."""
+    stem = stem or name
+    path = write_trajectory(out / f"{stem}.txt", prediction.trajectory, fmt)
+    (out / f"{stem}.json").write_text(json.dumps(prediction.summary(name), indent=2) + "\n")
     if prediction.attention is not None:
-        prediction.attention.record.save(out / f"{name}_attention.npz")
+        prediction.attention.record.save(out / f"{stem}_attention.npz")
+    return path
+
+
+FOOTAGE_STEM = "trajectory"  # the files of a footage prediction: trajectory.txt, .json, .png
+
+
+def write_footage_prediction(out: Path, name: str, prediction: Prediction, fmt: str = FOOTAGE_FORMAT) -> Path:
+    """`write_prediction`'s files of footage `name` as `out/trajectory.*`, and its top view `out/trajectory.png`
+    (no ground truth: the estimate alone, on `FOOTAGE_PLANE`); returns the .txt."""
+    from dvo.plots import save, top_view  # matplotlib, only for footage
+
+    path = write_prediction(out, name, prediction, fmt, FOOTAGE_STEM)
+    figure = top_view(None, {"Estimate": prediction.trajectory.poses[:, :3, 3]}, FOOTAGE_PLANE, title=name)
+    save(figure, out / f"{FOOTAGE_STEM}.png")
     return path

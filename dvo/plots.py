@@ -30,24 +30,27 @@ def _colour(i: int) -> tuple[float, float, float]:
     return _COLOURS[i % len(_COLOURS)]
 
 
-def top_view(gt_positions: np.ndarray | torch.Tensor, estimates: Mapping[str, np.ndarray | torch.Tensor],
+def top_view(gt_positions: np.ndarray | torch.Tensor | None, estimates: Mapping[str, np.ndarray | torch.Tensor],
              plane: str = "xz", title: str = "") -> Figure:
     """The ground truth and every estimate projected on a plane (`xz` for KITTI's camera frame, `xy` for TUM).
 
     Args:
-        gt_positions: (N, 3) ground truth (numpy, or a CPU tensor).
+        gt_positions: (N, 3) ground truth (numpy, or a CPU tensor); None for footage without one (the start
+            marked at the first estimate's start).
         estimates: label -> (M, 3) estimated positions, each in its own colour.
         plane: two of "xyz", horizontal axis first.
         title: figure title.
     """
     h, v = (_AXES[c] for c in plane)
     fig, ax = plt.subplots(figsize=(6, 6))
-    gt = np.asarray(gt_positions, dtype=np.float64)
-    ax.plot(gt[:, h], gt[:, v], "k-", label="Ground Truth", linewidth=1)
+    if gt_positions is not None:
+        ax.plot(*np.asarray(gt_positions, dtype=np.float64)[:, [h, v]].T, "k-", label="Ground Truth", linewidth=1)
     for i, (label, positions) in enumerate(estimates.items()):
         p = np.asarray(positions, dtype=np.float64)
         ax.plot(p[:, h], p[:, v], "-", color=_colour(i), label=label, linewidth=1)
-    ax.plot([gt[0, h]], [gt[0, v]], "ks", label="Sequence Start")
+    first = next(iter(estimates.values())) if gt_positions is None else gt_positions
+    start = np.asarray(first, dtype=np.float64)[0]
+    ax.plot([start[h]], [start[v]], "ks", label="Sequence Start")
     ax.set_xlabel(f"{plane[0]} [m]")
     ax.set_ylabel(f"{plane[1]} [m]")
     ax.set_aspect("equal", adjustable="datalim")

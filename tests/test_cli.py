@@ -55,7 +55,7 @@ def test_the_architecture_page_lists_every_command():
     from dvo.cli import COMMANDS, command_module
 
     page = (Path(__file__).parents[1] / "docs" / "architecture.md").read_text()
-    listed = dict(re.findall(r"^\| `dvo ([a-z-]+)(?: prepare)?` \| `([\w.]+)`", page, re.MULTILINE))
+    listed = dict(re.findall(r"^\| `dvo ([a-z-]+)(?: prepare| pack)?` \| `([\w.]+)`", page, re.MULTILINE))
     assert listed == {name: command_module(name).__name__ for name in COMMANDS}
 
 
@@ -88,8 +88,8 @@ def test_the_command_line_is_imported_by_nothing_and_no_command_imports_another(
             assert not others, f"{path} imports other commands: {sorted(others)}"
 
 
-@pytest.mark.parametrize("name", ["evaluate", "synth", "data", "predict-seq", "export", "demo", "sweep", "tune",
-                                  "report", "baseline"])
+@pytest.mark.parametrize("name", ["evaluate", "synth", "data", "predict-seq", "export", "weights", "demo", "sweep",
+                                  "tune", "report", "baseline"])
 def test_every_command_follows_the_convention(name, capsys):
     """Each registered command has a docstring, `add_arguments` and `run`, and answers `--help`."""
     from dvo.cli import COMMANDS, command_module, main

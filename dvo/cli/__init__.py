@@ -47,6 +47,7 @@ COMMANDS: dict[str, str] = {  # name -> one-line summary; the module is dvo.cli.
     "data": "`dvo data prepare`: build the frame cache of a dataset",
     "predict-seq": "predict whole sequences from a checkpoint, streaming, constant memory",
     "export": "the streaming network as one deployable file (torch.export .pt2 or ONNX)",
+    "weights": "`dvo weights pack`: a checkpoint as a self-contained weights file",
     "demo": "the main job: synthesise, train the demo preset, evaluate",
     "sweep": "run a grid of runs from conf/sweeps/NAME.yaml, locally or as a SLURM array job",
     "tune": "hyperparameter search with Optuna",

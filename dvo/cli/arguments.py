@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from dvo.datasets import PROFILES
+from dvo.errors import ConfigError
 
 DATASETS = tuple(PROFILES)  # `--dataset`: the registry's names
 
@@ -50,12 +51,31 @@ def fraction(text: str) -> float:
     return value
 
 
-def add_sequence_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options naming the sequences a command reads (`dvo.data.select.read` reads them)."""
+INTRINSICS = ("FX", "FY", "CX", "CY")  # `--intrinsics FX,FY,CX,CY`, pixels
+
+
+def parse_intrinsics(text: str) -> tuple[float, float, float, float]:
+    """`"FX,FY,CX,CY"` -> four positive numbers; ConfigError (one line, exit status 2) on anything else."""
+    try:
+        values = tuple(float(part) for part in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != len(INTRINSICS) or not all(0 < v < float("inf") for v in values):
+        raise ConfigError(f"--intrinsics {text!r}: expected 4 positive numbers {','.join(INTRINSICS)} in pixels "
+                          "(KITTI 06: 707.0912,707.0912,601.8873,183.1104)")
+    return values[0], values[1], values[2], values[3]
+
+
+def add_sequence_arguments(parser: argparse.ArgumentParser, footage: bool = False) -> None:
+    """The options naming the sequences a command reads (`dvo.data.select.read` reads them); with `footage`
+    also `--dataset images` (`dvo.data.footage`), for which `--sequences` is left out: the command checks it."""
+    from dvo.data.footage import FOOTAGE
     from dvo.data.kitti import CAMERAS  # torch: only for the commands that read frames
 
-    parser.add_argument("--dataset", choices=DATASETS, required=True)
+    parser.add_argument("--dataset", choices=(*DATASETS, FOOTAGE) if footage else DATASETS, required=True)
     parser.add_argument("--root", type=Path, required=True,
-                        help="KITTI odometry root (sequences/, poses/) or folder of TUM rgbd_dataset_* folders")
-    parser.add_argument("--sequences", nargs="+", required=True, help="KITTI ids (06) or TUM folder names")
+                        help="KITTI odometry root (sequences/, poses/) or folder of TUM rgbd_dataset_* folders"
+                        + (f"; with --dataset {FOOTAGE}: a folder of frames or a video file" if footage else ""))
+    parser.add_argument("--sequences", nargs="+", required=not footage,
+                        help="KITTI ids (06) or TUM folder names" + (f" (not with {FOOTAGE})" if footage else ""))
     parser.add_argument("--camera", default="image_2", choices=CAMERAS, help="KITTI camera folder")

@@ -1,15 +1,16 @@
-"""A sequence on disk (frame files, timestamps, poses, intrinsics) and its reader at a target size."""
+"""A sequence on disk (frame files, timestamps, poses, intrinsics) and its reader at a target size or camera."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import cast
+from typing import Protocol, cast
 
 import numpy as np
 import torch
 
-from dvo.data.images import read_rgb
+from dvo.data.camera import Camera, Framing
+from dvo.data.images import read_rgb, resize
 from dvo.errors import DataError
 
 
@@ -39,20 +40,6 @@ class Sequence:
         return len(self.frames)
 
 
-def scale_intrinsics(K: np.ndarray, native: tuple[int, int], size: tuple[int, int]) -> np.ndarray:
-    """(3, 3) camera matrix of an image resized from `native` (H, W) to `size` (H, W).
-
-    With pixel centres at integer coordinates a resize by s maps u to (u + 0.5) s - 0.5, so the
-    principal point moves the same way and the focal length scales by s.
-    """
-    sy, sx = size[0] / native[0], size[1] / native[1]
-    out = K.copy()
-    out[0, 0], out[0, 1], out[1, 1] = K[0, 0] * sx, K[0, 1] * sx, K[1, 1] * sy
-    out[0, 2] = (K[0, 2] + 0.5) * sx - 0.5
-    out[1, 2] = (K[1, 2] + 0.5) * sy - 0.5
-    return out
-
-
 def decode_frame(sequence: Sequence, index: int, size: tuple[int, int]) -> np.ndarray:
     """Frame `index` as RGB uint8 (H, W, 3) at `size`; a frame of another native size is an error."""
     path = sequence.frames[index]
@@ -60,7 +47,34 @@ def decode_frame(sequence: Sequence, index: int, size: tuple[int, int]) -> np.nd
     if image.shape[:2] != tuple(sequence.native_size):
         raise DataError(f"{path}: frame {index} of sequence {sequence.name} is {image.shape[1]}x{image.shape[0]}"
                         f" (WxH), the sequence's frames are {sequence.native_size[1]}x{sequence.native_size[0]}")
-    return read_rgb(path, size) if tuple(size) != image.shape[:2] else image
+    return resize(image, size)
+
+
+def stack_frames(images: list[np.ndarray]) -> torch.Tensor:
+    """n frames (H, W, 3) uint8 -> (n, 3, H, W) uint8 tensor."""
+    return torch.from_numpy(np.stack(images)).permute(0, 3, 1, 2).contiguous()
+
+
+class FrameSource(Protocol):
+    """What streaming a sequence through a network needs (`dvo.inference.predict_reader`): `SequenceReader`,
+    or `dvo.data.footage.VideoReader` for a video.
+
+    Attributes:
+        name, dataset: as in `Sequence`.
+        timestamps: (N,) float64 tensor.
+        intrinsics: (3, 3) float32 tensor of the frames returned.
+    """
+
+    name: str
+    dataset: str
+    timestamps: torch.Tensor
+    intrinsics: torch.Tensor
+
+    def __len__(self) -> int: ...
+
+    def frames(self, indices: list[int] | range) -> torch.Tensor:
+        """(n, 3, H, W) uint8 frames."""
+        ...
 
 
 class SequenceReader:
@@ -73,22 +87,27 @@ class SequenceReader:
         size: (H, W) of the frames it returns.
         timestamps: (N,) float64 tensor.
         poses: (N, 4, 4) float64 tensor camera-to-world, or None.
-        intrinsics: (3, 3) float32 tensor scaled to `size`.
+        intrinsics: (3, 3) float32 tensor of the frames it returns (scaled to `size`, or the `camera`'s).
     """
 
     def __init__(self, sequence: Sequence, size: tuple[int, int] | None = None,
-                 cache_file: Path | None = None) -> None:
+                 cache_file: Path | None = None, camera: Camera | None = None) -> None:
         """`cache_file`: a `.npy` (N, H, W, 3) uint8 frame cache (`dvo.data.cache`) read memory-mapped instead
-        of decoding; opened lazily in each process, so DataLoader workers share the pages."""
+        of decoding; opened lazily in each process, so DataLoader workers share the pages. `camera`: resample
+        the frames to this camera and its size (`dvo.data.camera.to_camera`, the network's canonical camera)
+        instead of resizing them to `size`; not with a cache, which holds resized frames."""
+        if camera is not None and (size is not None or cache_file is not None):
+            raise ValueError("a SequenceReader resamples to a camera or resizes to a size (or a cache), not both")
         self.sequence = sequence
         self.name, self.dataset = sequence.name, sequence.dataset
-        self.size = cast("tuple[int, int]", tuple(size) if size is not None else tuple(sequence.native_size))
+        native = cast("tuple[int, int]", tuple(sequence.native_size))
+        self.framing = Framing.of(Camera(sequence.intrinsics, native), size, camera)
+        self.size = self.framing.target.size
         self.cache_file = cache_file
         self._cached: np.ndarray | None = None
         self.timestamps = torch.from_numpy(np.asarray(sequence.timestamps, dtype=np.float64))
         self.poses = None if sequence.poses is None else torch.from_numpy(sequence.poses.astype(np.float64))
-        K = scale_intrinsics(sequence.intrinsics, sequence.native_size, self.size)
-        self.intrinsics = torch.from_numpy(K.astype(np.float32))
+        self.intrinsics = torch.from_numpy(self.framing.target.K.astype(np.float32))
 
     def __getstate__(self) -> dict:
         return {**self.__dict__, "_cached": None}
@@ -116,9 +135,8 @@ class SequenceReader:
         """(H, W, 3) uint8 RGB frame."""
         if self.cache_file is not None:
             return np.asarray(self._cache()[index])
-        return decode_frame(self.sequence, index, self.size)
+        return self.framing(decode_frame(self.sequence, index, self.sequence.native_size))
 
     def frames(self, indices: list[int] | range) -> torch.Tensor:
         """(n, 3, H, W) uint8 frames, e.g. `reader.frames(range(start, start + chunk))`."""
-        stack = np.stack([self.frame(i) for i in indices])
-        return torch.from_numpy(stack).permute(0, 3, 1, 2).contiguous()
+        return stack_frames([self.frame(i) for i in indices])
