@@ -76,7 +76,7 @@ def predicted(run: Path, shared_data: Path, tmp_path_factory: pytest.TempPathFac
     out = tmp_path_factory.mktemp("predicted")
     argv = ["predict-seq", "--ckpt", str(run / "checkpoints" / "last.ckpt"), "--dataset", "kitti", "--root",
             str(shared_data / "kitti" / "dataset"), "--sequences", "06", "--camera", "image_0", "--size", f"{H}x{W}",
-            "--out", str(out)]
+            "--framing", "resize", "--out", str(out)]  # the frames of `kitti_06`, resized
     assert dvo(argv) == 0
     return read_kitti(out / "06.txt").poses.numpy()
 
