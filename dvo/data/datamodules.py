@@ -315,7 +315,7 @@ class SyntheticDataModule(VODataModule):
     Args:
         root: parent folder of the generated datasets.
         layout: "kitti" or "tum" (also the `dataset` name the samples carry).
-        motion: "car" or "handheld".
+        motion: a renderer motion (`dvo.render.MOTIONS`): "car", "road" (KITTI-like streets) or "handheld".
         sequences: number of sequences generated.
         frames: frames per sequence.
         image_size: [H, W] rendered (and served).
@@ -513,7 +513,7 @@ class SyntheticFlowDataModule(ChairsDataModule):
         pairs: number of pairs (the last 10 % validate).
         image_size: [H, W] (multiples of 64 for FlowNetS).
         seed: rendering seed (use another than the VO data's, so that no scene is shared).
-        motion: "car" or "handheld".
+        motion: a renderer motion (`dvo.render.MOTIONS`): "car", "road" (KITTI-like streets) or "handheld".
         gap: frames between the two images of a pair.
         batch_size, num_workers: see `ChairsDataModule`.
         room_objects: furniture boxes of each hand-held room (default 14, `dvo.render.scenes.ROOM_OBJECTS`);

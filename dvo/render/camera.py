@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from dvo.render.materials import Material, facade, foliage, ground
 from dvo.render.scenes import RENDER_RANGE, Scene
 from dvo.render.textures import _sky, _texture
 
@@ -176,10 +177,35 @@ def render(scene: Scene, T_w_c: torch.Tensor, K: torch.Tensor, size: tuple[int, 
         pattern = _texture(uv, footprint, salt, scene.texture_scale)
     else:
         pattern = torch.full_like(t_safe, 0.5)
-    surface = scene.colors[box_index] * (0.3 + 1.4 * pattern[:, None]) * shade[:, None]
+    surface = scene.colors[box_index] * (0.3 + 1.4 * pattern[:, None])
+    if textured and scene.materials is not None:
+        surface = _materials(scene, surface, box_index, hit, origin + t_safe[:, None] * dirs, uv, footprint, salt)
+    surface = surface * shade[:, None]
     image = torch.where(hit[:, None], surface, _sky(dirs)).clamp(0, 1)
     depth = torch.where(hit, t_best * z_per_length, torch.full_like(t_best, math.inf))
     return Render(image.reshape(H, W, 3), depth.reshape(H, W), torch.where(hit, box_index, -1).reshape(H, W))
+
+
+def _materials(scene: Scene, painted: torch.Tensor, box_index: torch.Tensor, hit: torch.Tensor,
+               points: torch.Tensor, uv: torch.Tensor, footprint: torch.Tensor, salt: torch.Tensor) -> torch.Tensor:
+    """(P, 3) albedo of the hits: `painted` where the box is `PAINTED`, its material's look elsewhere.
+
+    points: (P, 3) world positions of the hits; uv, footprint, salt: as `texture` takes them.
+    """
+    assert scene.materials is not None  # `render` calls it for scenes with materials
+    material = torch.where(hit, scene.materials[box_index], -1)
+    out = painted.clone()
+    for kind in (Material.GROUND, Material.FACADE, Material.FOLIAGE):
+        at = torch.nonzero(material == kind).squeeze(-1)
+        if not len(at):
+            continue
+        if kind is Material.GROUND and scene.road is not None:
+            out[at] = ground(points[at][:, [0, 2]], footprint[at], scene.road, salt[at])
+        elif kind is Material.FACADE:
+            out[at] = facade(scene.colors[box_index[at]], uv[at], footprint[at], salt[at])
+        elif kind is Material.FOLIAGE:
+            out[at] = foliage(scene.colors[box_index[at]], uv[at], footprint[at], salt[at])
+    return out
 
 
 def to_uint8(image: torch.Tensor) -> np.ndarray:

@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from dvo.geometry import euler_to_rotmat
+from dvo.render.materials import Road
 
 CAMERA_HEIGHT = 1.65  # m above the ground, as KITTI's left camera
 RENDER_RANGE = 120.0  # m; boxes beyond it are not intersected
@@ -32,6 +33,8 @@ class Scene:
         inside: (K,) bool, True for a box seen from inside (a room).
         texture_scale: multiplier of the texture cell sizes.
         seed: seeds the texture hashes.
+        materials: (K,) int64 `dvo.render.materials.Material` of each box; None paints every box.
+        road: the road a `GROUND` box draws (`dvo.render.materials.Road`), or None.
     """
 
     centers: torch.Tensor
@@ -41,6 +44,8 @@ class Scene:
     inside: torch.Tensor
     texture_scale: float = 1.0
     seed: int = 0
+    materials: torch.Tensor | None = None
+    road: Road | None = None
 
     def rotations(self) -> torch.Tensor:
         """(K, 3, 3) box-to-world rotations."""
