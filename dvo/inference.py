@@ -141,7 +141,8 @@ def load_network(ckpt: str | Path, config: Path | None = None, device: str = "cp
         if config is not None:
             raise ConfigError(f"{ckpt}: a weights file holds its run configuration; --config is for checkpoints of "
                               "`dvo fit`")
-        raw, camera, where = state["config"], state["camera"] and Camera.from_dict(state["camera"]), ckpt
+        raw, where = state["config"], ckpt
+        camera = None if state["camera"] is None else Camera.from_dict(state["camera"])
     else:
         raw = run_config(ckpt, config)
         camera, where = trained_camera(raw), config or ckpt.parent.parent / CONFIG_NAME

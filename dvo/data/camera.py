@@ -43,7 +43,7 @@ def pinhole(fx: float, fy: float, cx: float, cy: float) -> np.ndarray:
     return np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # K is an array: compare `K` and `size` themselves
 class Camera:
     """A pinhole camera: `K` (3, 3) float64 for images of `size` (H, W)."""
 
@@ -100,7 +100,7 @@ def to_camera(image: np.ndarray, K: np.ndarray, camera: Camera) -> np.ndarray:
     return cv2.warpAffine(image, affine, (width, height), flags=cv2.INTER_LINEAR, borderMode=BORDER)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Framing:
     """How the frames of a source camera become the frames a reader returns.
 
