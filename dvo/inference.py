@@ -33,7 +33,7 @@ from dvo.attention import AttentionRecorder
 from dvo.checkpoint import is_weights_file, load_foreign_checkpoint
 from dvo.data.camera import Camera
 from dvo.data.footage import FOOTAGE_FORMAT, FOOTAGE_PLANE
-from dvo.data.sequence import FrameSource
+from dvo.data.sequence import FrameSource, Sequence, SequenceReader
 from dvo.errors import ConfigError, DataError
 from dvo.lit.vo_module import VOModule
 from dvo.model.streaming import StreamingVO
@@ -115,6 +115,20 @@ class LoadedNetwork:
     module: VOModule
     config: dict[str, Any]
     camera: Camera | None
+
+    def framing(self, size: tuple[int, int] | None = None,
+                to_camera: bool = True) -> tuple[tuple[int, int] | None, Camera | None]:
+        """(size, camera) of the `SequenceReader`s that feed it: its camera at `size` (default: its own) when
+        it has one and `to_camera`, else frames resized to `size` (default: the training size)."""
+        size = size or trained_size(self.config)
+        if self.camera is None or not to_camera:
+            return size, None
+        return None, self.camera.at(size or self.camera.size)
+
+    def reader(self, sequence: Sequence) -> SequenceReader:
+        """The sequence's frames as the network trained on them (`framing`)."""
+        size, camera = self.framing()
+        return SequenceReader(sequence, size, camera=camera)
 
 
 def load_network(ckpt: str | Path, config: Path | None = None, device: str = "cpu") -> LoadedNetwork:

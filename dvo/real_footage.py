@@ -13,7 +13,7 @@ shipped weights.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -24,11 +24,10 @@ from rich.table import Table
 from dvo.baseline import run_baseline
 from dvo.core.motion import footage_figures
 from dvo.data.select import read
-from dvo.data.sequence import Sequence, SequenceReader
+from dvo.data.sequence import Sequence
 from dvo.errors import DataError
-from dvo.inference import instantiate, predict_reader, trained_size, without_initial_weights
+from dvo.inference import LoadedNetwork, instantiate, predict_reader, without_initial_weights
 from dvo.jsonfile import without_nan
-from dvo.lit.vo_module import VOModule
 
 REAL_DATA = Path("../shared/data")  # the real samples, relative to the project's root
 
@@ -64,20 +63,21 @@ REAL_SAMPLES = (RealSample("kitti-06", "kitti", "kitti/dataset", "06"),
 ESTIMATORS = ("trained", "untrained", "baseline")  # the rows of each sample
 
 
-def untrained_twin(module: VOModule, raw: dict[str, Any], seed: int = 0) -> VOModule:
-    """The network of `raw` with fresh weights (seeded) and `module`'s target statistics, in eval mode: it
+def untrained_twin(network: LoadedNetwork, seed: int = 0) -> LoadedNetwork:
+    """The same network with fresh weights (seeded) and the trained one's target statistics, in eval mode: it
     predicts the training split's mean motion, what the trained network is measured against."""
     L.seed_everything(seed, verbose=False)
-    twin = instantiate(without_initial_weights(raw), "model", L.LightningModule)
-    twin.network.stats.load_state_dict(module.network.stats.state_dict())
-    twin.hparams.eval_seq_len = module.eval_seq_len
-    device = next(module.parameters()).device
-    return twin.to(device).eval()
+    twin = instantiate(without_initial_weights(network.config), "model", L.LightningModule)
+    twin.network.stats.load_state_dict(network.module.network.stats.state_dict())
+    twin.hparams.eval_seq_len = network.module.eval_seq_len
+    device = next(network.module.parameters()).device
+    return replace(network, module=twin.to(device).eval())
 
 
-def network_figures(module: VOModule, sequence: Sequence, size: tuple[int, int] | None) -> dict[str, float]:
-    """`footage_figures` of the network's trajectory of `sequence`, predicted at `size` (H, W)."""
-    prediction = predict_reader(module, SequenceReader(sequence, size))
+def network_figures(network: LoadedNetwork, sequence: Sequence) -> dict[str, float]:
+    """`footage_figures` of the network's trajectory of `sequence`, its frames framed as it trained on them
+    (`LoadedNetwork.reader`: resampled to its camera)."""
+    prediction = predict_reader(network.module, network.reader(sequence))
     return _figures(prediction.trajectory.poses.numpy(), sequence)
 
 
@@ -92,35 +92,32 @@ def _figures(est: np.ndarray, sequence: Sequence) -> dict[str, float]:
     return footage_figures(est, sequence.poses, np.asarray(sequence.timestamps, dtype=np.float64))
 
 
-def check_sample(sample: RealSample, data: Path, networks: dict[str, tuple[VOModule, tuple[int, int] | None]],
+def check_sample(sample: RealSample, data: Path, networks: dict[str, LoadedNetwork],
                  baseline: bool = True) -> dict[str, dict[str, float]]:
-    """The figures of one sample: estimator name -> figures, for each of `networks` (name -> (module, size to
-    predict at)) and, with `baseline`, the classic baseline."""
+    """The figures of one sample: estimator name -> figures, for each of `networks` (name -> network) and, with
+    `baseline`, the classic baseline."""
     sequence = sample.read(data)
-    out = {name: network_figures(module, sequence, size) for name, (module, size) in networks.items()}
+    out = {name: network_figures(network, sequence) for name, network in networks.items()}
     if baseline:
         out["baseline"] = baseline_figures(sequence)
     return without_nan(out)
 
 
-def check(data: Path, networks: dict[str, tuple[VOModule, dict[str, Any]] | None]) -> dict[str, Any]:
+def check(data: Path, networks: dict[str, LoadedNetwork | None]) -> dict[str, Any]:
     """demo.json's `"real"`: sample key -> estimator -> figures, every sample of `REAL_SAMPLES`.
 
     Args:
         data: the real data folder (`REAL_DATA`).
-        networks: layout (`kitti`, `tum`) -> (module, run configuration) of the network that reads that
-            layout's sample, or None where there is none: its `trained` and `untrained` rows are None then.
+        networks: layout (`kitti`, `tum`) -> the network that reads that layout's sample, or None where there
+            is none: its `trained` and `untrained` rows are None then.
     """
     out: dict[str, Any] = {}
     for sample in REAL_SAMPLES:
         network = networks.get(sample.dataset)
         if network is None:
             out[sample.key] = {"trained": None, "untrained": None, **check_sample(sample, data, {})}
-            continue
-        module, raw = network
-        size = trained_size(raw)
-        out[sample.key] = check_sample(sample, data, {"trained": (module, size),
-                                                      "untrained": (untrained_twin(module, raw), size)})
+        else:
+            out[sample.key] = check_sample(sample, data, {"trained": network, "untrained": untrained_twin(network)})
     return out
 
 

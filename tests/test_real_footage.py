@@ -11,7 +11,7 @@ from rich.console import Console
 
 from dvo.core.motion import FOOTAGE_FIGURES, footage_figures
 from dvo.core.poses import make_pose
-from dvo.inference import load_run
+from dvo.inference import load_network
 from dvo.real_footage import REAL_SAMPLES, check, real_table, untrained_twin
 
 
@@ -52,8 +52,11 @@ def test_a_straight_road_has_no_turn_ratio() -> None:
 
 
 def test_the_untrained_twin_keeps_the_target_statistics_and_nothing_else(tiny_run: Path) -> None:
-    module, raw = load_run(tiny_run / "checkpoints" / "last.ckpt")[:2]
-    twin = untrained_twin(module, raw)
+    network = load_network(tiny_run / "checkpoints" / "last.ckpt")
+    twin = untrained_twin(network)
+    module = network.module
+    assert twin.camera == network.camera and twin.config is network.config
+    twin = twin.module
     stats, twin_stats = module.network.stats.state_dict(), twin.network.stats.state_dict()
     assert all(torch.equal(stats[k], twin_stats[k]) for k in stats)
     trained, fresh = dict(module.network.named_parameters()), dict(twin.network.named_parameters())
@@ -63,7 +66,7 @@ def test_the_untrained_twin_keeps_the_target_statistics_and_nothing_else(tiny_ru
 
 def test_the_real_samples_through_a_network_its_twin_and_the_baseline(shared_data: Path, tiny_run: Path) -> None:
     """Both real samples get rows; KITTI's network reads KITTI 06; no TUM network: its rows are None."""
-    real = check(shared_data, {"kitti": load_run(tiny_run / "checkpoints" / "last.ckpt")[:2], "tum": None})
+    real = check(shared_data, {"kitti": load_network(tiny_run / "checkpoints" / "last.ckpt"), "tum": None})
     assert set(real) == {s.key for s in REAL_SAMPLES}
     kitti, tum = real["kitti-06"], real["tum-fr1-rpy"]
     assert set(kitti) == {"trained", "untrained", "baseline"}

@@ -31,7 +31,7 @@ from rich.console import Console
 from rich.table import Table
 
 from dvo.errors import ConfigError
-from dvo.inference import load_run
+from dvo.inference import load_network
 from dvo.jsonfile import without_nan, write_json
 from dvo.lit.cli import lightning_main
 from dvo.lit.run import RunDir, RunResults
@@ -99,9 +99,9 @@ def _real(args: argparse.Namespace, checkpoint: Path, console: Console) -> dict[
     if not args.real_data.is_dir():
         console.print(f"real-footage check skipped: no real data at {args.real_data} (--real-data)")
         return None
-    networks: dict[str, Any] = {"kitti": load_run(checkpoint)}
+    networks: dict[str, Any] = {"kitti": load_network(checkpoint)}
     if args.tum_weights.is_file():
-        networks["tum"] = load_run(args.tum_weights)
+        networks["tum"] = load_network(args.tum_weights)
     else:
         console.print(f"no TUM-layout network at {args.tum_weights} (--tum-weights): its rows stay empty")
     real = check(args.real_data, networks)

@@ -29,7 +29,7 @@ import numpy as np
 import torch
 
 from dvo.cli.arguments import add_sequence_arguments, parse_intrinsics, parse_size, positive_float, positive_int
-from dvo.data.camera import Camera, pinhole
+from dvo.data.camera import pinhole
 from dvo.data.footage import DEFAULT_FPS, FOOTAGE, FOOTAGE_FORMAT, open_footage
 from dvo.data.select import read
 from dvo.data.sequence import FrameSource, SequenceReader
@@ -40,7 +40,6 @@ from dvo.inference import (
     load_network,
     predict_reader,
     progress_bar,
-    trained_size,
     write_footage_prediction,
     write_prediction,
 )
@@ -85,18 +84,9 @@ def check_options(args: argparse.Namespace) -> None:
             raise ConfigError(f"--{option} is for --dataset {FOOTAGE}; {args.dataset} sequences carry their own")
 
 
-def _framing(args: argparse.Namespace, network: LoadedNetwork) -> tuple[tuple[int, int] | None, Camera | None]:
-    """(size, camera) of the readers: the network's camera at `--size` if it has one and `--framing camera`, else
-    `--size` or the training size."""
-    size = args.size or trained_size(network.config)
-    if network.camera is None or args.framing != "camera":
-        return size, None
-    return None, network.camera.at(size or network.camera.size)
-
-
 def readers(args: argparse.Namespace, network: LoadedNetwork, K: np.ndarray | None) -> Iterator[FrameSource]:
     """The reader of each sequence the options name (footage: of camera `K`), at the network's camera or size."""
-    size, camera = _framing(args, network)
+    size, camera = network.framing(args.size, args.framing == "camera")
     if K is not None:
         yield open_footage(args.root, K, args.fps or DEFAULT_FPS, size, camera)
         return

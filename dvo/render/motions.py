@@ -68,17 +68,34 @@ def car_motion(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray
     return poses, np.arange(n) * dt
 
 
-def handheld_motion(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def handheld_motion(n: int, rng: np.random.Generator, pace: float = 1.0,
+                    reach: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Hand-held trajectory at about 30 Hz: smooth 6-DoF motion inside a room with occasional abrupt
-    jumps (a few cm and degrees within two frames). Returns poses (n, 4, 4) float64 and timestamps (n,)."""
-    span = int(TUM_RATE)
+    jumps (a few cm and degrees within two frames). Returns poses (n, 4, 4) float64 and timestamps (n,).
+
+    `pace` > 1 makes every movement that much quicker (the turns' angles kept, rotation rates x pace);
+    `reach` scales the translations (their speed x pace x reach)."""
+    span = max(1, round(TUM_RATE / pace))
     jumps = rng.random(n) < 1 / 100
     jump_t = np.cumsum(jumps[:, None] * rng.uniform(-0.1, 0.1, (n, 3)), axis=0)
     jump_r = np.cumsum(jumps[:, None] * np.radians(rng.uniform(-8, 8, (n, 3))), axis=0)
-    positions = np.stack([_smooth(rng, n, span, 0.5), _smooth(rng, n, span, 0.15), _smooth(rng, n, span, 0.5)], -1)
+    positions = reach * np.stack([_smooth(rng, n, span, 0.5), _smooth(rng, n, span, 0.15),
+                                  _smooth(rng, n, span, 0.5)], -1)
     angles = np.stack([_smooth(rng, n, span, math.radians(10)), _smooth(rng, n, 2 * span, math.radians(40)),
                        _smooth(rng, n, span, math.radians(8))], -1)
-    positions, angles = positions + jump_t, angles + jump_r
+    positions, angles = positions + reach * jump_t, angles + jump_r
     jitter = rng.uniform(-0.002, 0.002, n)
     timestamps = np.arange(n) / TUM_RATE + jitter - jitter[0]
     return _poses(positions - positions[0], angles), timestamps
+
+
+PACE = (0.4, 2.5)  # range of `varied_handheld_motion`'s pace (log-uniform): 11-70 deg/s of rotation
+REACH = (0.1, 0.6)  # and of its reach: 0.05-0.4 m/s of translation, as TUM's hand-held sequences
+
+
+def varied_handheld_motion(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """`handheld_motion` at a pace and reach drawn per sequence (log-uniform in `PACE`, `REACH`): from the
+    slow sweeps of TUM's fr2/desk (6 deg/s, 0.2 m/s) to the quick turns of fr1/rpy (50 deg/s, 0.06 m/s)."""
+    pace = float(np.exp(rng.uniform(*np.log(PACE))))
+    reach = float(np.exp(rng.uniform(*np.log(REACH))))
+    return handheld_motion(n, rng, pace, reach)
