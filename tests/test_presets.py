@@ -264,3 +264,21 @@ def test_every_committed_search_parses(search_file):
     with _working_directory(ROOT):
         assert options_error(search.spec("check", search.first_point(), [], "runs").arguments("fit")) is None
 
+
+
+def test_the_tum_synthetic_presets():
+    """The TUM-layout network's chain: rendered hand-held rooms at the Kinect's 4:3 and 30 Hz, all three stages on
+    the same data and camera, memory thresholds of hand-held motion."""
+    final, pairs, flow = (resolved(*configs(f)) for f in ("conf/tum_synthetic.yaml",
+                                                          "conf/stages/tum_synthetic_pairs.yaml",
+                                                          "conf/stages/tum_synthetic_flow.yaml"))
+    data, pair_data, flow_data = (c["data"]["init_args"] for c in (final, pairs, flow))
+    assert (data["layout"], data["motion"], data["image_size"], data["frame_step"]) == (
+        "tum", "handheld-varied", [96, 128], 1)
+    assert {k: v for k, v in pair_data.items() if k not in ("seq_len", "stride", "batch_size")} == {
+        k: v for k, v in data.items() if k not in ("seq_len", "stride", "batch_size")}
+    assert (flow_data["motion"], flow_data["image_size"]) == ("handheld-varied", [96, 128])
+    assert flow_data["seed"] != data["seed"]
+    network = final["model"]["init_args"]["network"]["init_args"]
+    assert (network["mode"], network["theta_rot"], network["theta_trans"]) == ("full", 0.03, 0.05)
+    assert final["monitor"] == pairs["monitor"] == "val/rpe_trans"
