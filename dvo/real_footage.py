@@ -26,10 +26,11 @@ from dvo.core.motion import footage_figures
 from dvo.data.select import read
 from dvo.data.sequence import Sequence
 from dvo.errors import DataError
-from dvo.inference import LoadedNetwork, instantiate, predict_reader, without_initial_weights
+from dvo.inference import LoadedNetwork, instantiate, load_network, predict_reader, without_initial_weights
 from dvo.jsonfile import without_nan
 
 REAL_DATA = Path("../shared/data")  # the real samples, relative to the project's root
+WEIGHTS = {"kitti": Path("weights/kitti-synthetic.ckpt"), "tum": Path("weights/tum-synthetic.ckpt")}  # shipped
 
 
 @dataclass(frozen=True)
@@ -119,6 +120,27 @@ def check(data: Path, networks: dict[str, LoadedNetwork | None]) -> dict[str, An
         else:
             out[sample.key] = check_sample(sample, data, {"trained": network, "untrained": untrained_twin(network)})
     return out
+
+
+def layout_of(network: LoadedNetwork) -> str:
+    """The layout (`kitti`, `tum`) of the frames a network trained on: its data's `layout` (rendered data), else
+    the dataset its datamodule reads (`KittiDataModule` -> kitti)."""
+    data = network.config.get("data") or {}
+    layout = (data.get("init_args") or {}).get("layout")
+    if layout is None:
+        name = str(data.get("class_path", "")).rsplit(".", 1)[-1].lower()
+        layout = next((s.dataset for s in REAL_SAMPLES if name.startswith(s.dataset)), None)
+    if layout is None:
+        raise DataError(f"no layout known for the network's data {data.get('class_path')!r}")
+    return str(layout)
+
+
+def networks_for(network: LoadedNetwork, weights: dict[str, Path] = WEIGHTS) -> dict[str, LoadedNetwork | None]:
+    """Layout -> the network that reads its sample: `network` for its own layout, the shipped weights (`weights`)
+    for the others, None where those are not there."""
+    own = layout_of(network)
+    return {layout: network if layout == own else (load_network(path) if path.is_file() else None)
+            for layout, path in weights.items()}
 
 
 COLUMNS = (("speed x truth", "speed_ratio", "{:.2f}"), ("speed spread %", "speed_spread", "{:.0%}"),

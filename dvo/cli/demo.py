@@ -13,11 +13,12 @@
    `{"untrained": {"Avg": {...}, "<sequence>": {...}}, "trained": {...}, "wall_s": seconds}`, each entry
    with `t_rel` (%), `r_rel` (deg/100 m), `speed_corr`, `yaw_corr` (null where not measurable).
 4. Checks the networks on real footage (`dvo.real_footage`): the real KITTI 06 sample of `--real-data` with the
-   trained network, its untrained twin and the classic baseline; the real TUM fr1/rpy sample with the shipped
-   TUM-layout network (`--tum-weights`), its twin and the baseline. It prints a second table and writes it
-   under `"real"`: sample -> `trained` | `untrained` | `baseline` -> `speed_ratio`, `speed_spread`,
-   `turn_deg`, `rotation_ratio`, `rot_corr`, `yaw_corr`, `rpe_trans`, `rpe_rot` and the truth's
-   `gt_speed_spread`, `gt_turn_deg` (`dvo.core.motion.footage_figures`); `"real": null` without the folder.
+   network of that layout, its untrained twin and the classic baseline, and the same for the real TUM fr1/rpy
+   sample: the trained network reads the sample of its own layout, the shipped weights (weights/) the other.
+   It prints a second table and writes it under `"real"`: sample -> `trained` | `untrained` | `baseline` ->
+   `speed_ratio`, `speed_spread`, `turn_deg`, `rotation_ratio`, `rot_corr`, `yaw_corr`, `rpe_trans`, `rpe_rot`
+   and the truth's `gt_speed_spread`, `gt_turn_deg` (`dvo.core.motion.footage_figures`); `"real": null`
+   without the folder.
 """
 
 from __future__ import annotations
@@ -35,13 +36,12 @@ from dvo.inference import load_network
 from dvo.jsonfile import without_nan, write_json
 from dvo.lit.cli import lightning_main
 from dvo.lit.run import RunDir, RunResults
-from dvo.real_footage import REAL_DATA, check, real_table
+from dvo.real_footage import REAL_DATA, WEIGHTS, check, networks_for, real_table
 
 FIT_ARGUMENTS = True  # `dvo demo -- --trainer.max_steps 20`: to every stage's `dvo fit` and `dvo test`
 CONF = Path("conf/demo.yaml")  # the project's presets, relative to its root (where `make demo` runs)
 PAIRS_CONF = Path("conf/stages/demo_pairs.yaml")
 FLOW_CONF = Path("conf/stages/demo_flow.yaml")
-TUM_WEIGHTS = Path("weights/tum-synthetic.ckpt")  # the shipped TUM-layout network (weights/README.md)
 QUANTITIES = ("t_rel", "r_rel", "speed_corr", "yaw_corr")
 # demo.json's Avg entry: the mean of the sequences (the paper's Avg row) of each quantity.
 AVERAGE_KEYS = {"t_rel": "test/t_rel_avg", "r_rel": "test/r_rel_avg", "speed_corr": "test/speed_corr",
@@ -81,8 +81,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--runs-dir", default="runs")
     parser.add_argument("--real-data", type=Path, default=REAL_DATA,
                         help="the real samples (KITTI 06, TUM fr1/rpy) of the real-footage check")
-    parser.add_argument("--tum-weights", type=Path, default=TUM_WEIGHTS,
-                        help="the TUM-layout network of the real-footage check")
 
 
 def _check_presets(args: argparse.Namespace) -> None:
@@ -99,11 +97,9 @@ def _real(args: argparse.Namespace, checkpoint: Path, console: Console) -> dict[
     if not args.real_data.is_dir():
         console.print(f"real-footage check skipped: no real data at {args.real_data} (--real-data)")
         return None
-    networks: dict[str, Any] = {"kitti": load_network(checkpoint)}
-    if args.tum_weights.is_file():
-        networks["tum"] = load_network(args.tum_weights)
-    else:
-        console.print(f"no TUM-layout network at {args.tum_weights} (--tum-weights): its rows stay empty")
+    networks = networks_for(load_network(checkpoint))
+    for layout in (layout for layout, network in networks.items() if network is None):
+        console.print(f"no {layout}-layout network ({WEIGHTS[layout]} is not there): its rows stay empty")
     real = check(args.real_data, networks)
     console.print(real_table(real))
     return real
