@@ -7,6 +7,7 @@ from pathlib import Path
 
 from dvo.datasets import PROFILES
 from dvo.errors import ConfigError
+from dvo.names import check_name
 
 DATASETS = tuple(PROFILES)  # `--dataset`: the registry's names
 
@@ -76,6 +77,6 @@ def add_sequence_arguments(parser: argparse.ArgumentParser, footage: bool = Fals
     parser.add_argument("--root", type=Path, required=True,
                         help="KITTI odometry root (sequences/, poses/) or folder of TUM rgbd_dataset_* folders"
                         + (f"; with --dataset {FOOTAGE}: a folder of frames or a video file" if footage else ""))
-    parser.add_argument("--sequences", nargs="+", required=not footage,
+    parser.add_argument("--sequences", nargs="+", type=check_name, required=not footage,
                         help="KITTI ids (06) or TUM folder names" + (f" (not with {FOOTAGE})" if footage else ""))
     parser.add_argument("--camera", default="image_2", choices=CAMERAS, help="KITTI camera folder")

@@ -18,6 +18,7 @@ from dvo.data import tum
 from dvo.data.cache import DEFAULT_CACHE_DIR, FrameCache
 from dvo.data.sequence import Sequence
 from dvo.datasets import PROFILES, profile
+from dvo.names import check_name
 
 
 def _read(args: argparse.Namespace, name: str) -> Sequence:
@@ -30,7 +31,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     prepare.add_argument("--dataset", choices=tuple(PROFILES), required=True, help="layout of the root")
     prepare.add_argument("--root", required=True, help="KITTI `dataset` folder or the folder of TUM sequences")
     prepare.add_argument("--size", type=parse_size, required=True, help="frame size HxW of the cache")
-    prepare.add_argument("--sequences", nargs="*", default=None, help="sequence names (default: all found)")
+    prepare.add_argument("--sequences", nargs="*", type=check_name, default=None,
+                         help="sequence names (default: all found)")
     prepare.add_argument("--camera", default="image_2", help="KITTI camera folder")
     prepare.add_argument("--missing-gt", choices=tum.MISSING_GT_POLICIES, default="drop",
                          help="TUM frames without ground truth: drop them (reported) or fail")

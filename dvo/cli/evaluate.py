@@ -38,6 +38,7 @@ from dvo.evaluation import (
     fit_estimate,
 )
 from dvo.jsonfile import without_nan
+from dvo.names import check_name
 from dvo.texttable import render
 
 ALIGNMENT_NOTE = {
@@ -161,7 +162,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--est", type=Path, help="estimated trajectory file")
     parser.add_argument("--gt-dir", type=Path, help="folder of ground-truth files <sequence>.txt")
     parser.add_argument("--est-dir", type=Path, help="folder of estimate files <sequence>.txt")
-    parser.add_argument("--sequences", nargs="+", help="sequences of the directory form (default: all in both)")
+    parser.add_argument("--sequences", nargs="+", type=check_name,
+                        help="sequences of the directory form (default: all in both)")
     parser.add_argument("--format", choices=FORMATS, required=True, help="kitti (3x4 poses) or tum (stamped)")
     parser.add_argument(
         "--align",

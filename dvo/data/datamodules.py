@@ -47,6 +47,7 @@ from dvo.data.windows import WindowDataset
 from dvo.datasets import profile, synthetic_layout
 from dvo.errors import ConfigError, DataError
 from dvo.geometry import inverse, relative_poses
+from dvo.names import check_name
 from dvo.render import generate, generate_flow
 
 SPLITS = ("train", "val", "test")
@@ -160,7 +161,8 @@ class VODataModule(SequenceDataModule):
         super().__init__()
         if image_size and (len(image_size) != 2 or min(image_size) < 1):
             raise ConfigError(f"image_size must be [H, W] with positive sizes, got {image_size}")
-        self.splits = {"train": list(train_sequences), "val": list(val_sequences), "test": list(test_sequences)}
+        self.splits = {split: [check_name(name) for name in names] for split, names in
+                       (("train", train_sequences), ("val", val_sequences), ("test", test_sequences))}
         self.image_size = (image_size[0], image_size[1]) if image_size else None
         self.seq_len, self.stride, self.skips = seq_len, stride, list(skips or [1])
         self.batch_size, self.num_workers, self.frame_step = batch_size, num_workers, frame_step
