@@ -99,14 +99,14 @@ def road_position(xz: torch.Tensor, road: Road) -> tuple[torch.Tensor, torch.Ten
     index = torch.nonzero(near).squeeze(-1)
     if not len(index):
         return torch.full_like(xz[:, 0], 1e9), torch.zeros_like(xz[:, 0])
-    a, b = a_all[index], b_all[index]
-    ab = b - a
-    rel = xz[:, None] - a[None]  # (P, M', 2)
-    s = ((rel * ab).sum(-1) / (ab * ab).sum(-1).clamp_min(1e-9)).clamp(0, 1)
-    gap = rel - s[..., None] * ab
-    squared, nearest = (gap * gap).sum(-1).min(dim=1)
-    seg = ab[nearest]
-    arc = road.arc[index][nearest] + s.gather(1, nearest[:, None])[:, 0] * (seg * seg).sum(-1).sqrt()
+    (ax, az), (bx, bz) = a_all[index].T, b_all[index].T
+    abx, abz = bx - ax, bz - az  # (M',) the segments, component by component: no (P, M', 2) reductions
+    rx, rz = xz[:, :1] - ax, xz[:, 1:] - az  # (P, M')
+    s = ((rx * abx + rz * abz) / (abx * abx + abz * abz).clamp_min(1e-9)).clamp(0, 1)
+    gx, gz = rx - s * abx, rz - s * abz
+    squared, nearest = (gx * gx + gz * gz).min(dim=1)
+    length = (abx * abx + abz * abz).sqrt()[nearest]
+    arc = road.arc[index][nearest] + s.gather(1, nearest[:, None])[:, 0] * length
     return squared.sqrt(), arc
 
 
