@@ -23,11 +23,11 @@ demo: $(STAMP)
 test: $(STAMP)
 	WANDB_MODE=disabled $(BIN)/python -m pytest -q
 	$(BIN)/ruff check .
-	$(BIN)/mypy dvo scripts
+	$(BIN)/mypy dvo study/scripts
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
-	$(BIN)/mypy dvo scripts
+	$(BIN)/mypy dvo study/scripts
 
 bench: $(STAMP)
 	WANDB_MODE=disabled $(BIN)/python -m benchmarks

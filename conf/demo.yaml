@@ -3,12 +3,12 @@
 # (`conf/stages/demo_pairs.yaml`, Tracking trained on random pairs): `make demo` passes
 # `--model.init_args.init_from runs/demo-pairs`; without it this preset trains from scratch. Synthetic
 # KITTI-layout data (40 training and 4 test sequences of 200 frames, car-like motion, 64x192), width 1/8, CPU.
-# Refining predicts a correction of the composed Tracking poses (`refining_output: residual`; predicting
-# P_{0,t} itself, the paper's form, reached t_rel 21 % where this reached 8 %: docs/model.md). The
-# standardised loss with three equal terms (Tracking's relative poses, Refining's absolute poses, the
-# relative poses implied by consecutive Refining poses); the pretrained tensors learn at 0.3 x lr.
-# Memory: thresholds scaled to the synthetic car (1.22 m per frame; the paper's 0.6 m would store 95 % of
-# the states) so that Remembering keeps about half of them, in 5 slots (docs/model.md, "Remembering").
+# Refining predicts a correction of the composed Tracking poses (`refining_output: residual`; the paper's
+# form predicts P_{0,t} itself: docs/model.md, "Refining and its two open choices"). The standardised loss with
+# three equal terms (Tracking's relative poses, Refining's absolute poses, the relative poses implied by
+# consecutive Refining poses); the pretrained tensors learn at 0.3 x lr.
+# Memory: thresholds scaled to the synthetic car's motion (the paper's would store nearly every state), so
+# that Remembering keeps about half of them, in 5 slots (docs/model.md, "A memory that selects").
 seed_everything: 0
 trainer: trainer/cpu_demo.yaml
 model: model/demo.yaml

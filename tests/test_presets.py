@@ -1,6 +1,7 @@
-"""The files under conf/ as their users give them to `dvo fit`: every preset and stage, each experiment after the
-presets its comment names, every sweep cell and search, parsed with `--print_config`; the values users rely on;
-the parts a preset names (`trainer: trainer/paper.yaml`) and the groups a preset writes out instead."""
+"""The files under conf/ and study/conf/ as their users give them to `dvo fit`: every preset and stage, each of the
+study's experiments after the presets its comment names, every sweep cell (the platform's and the study's) and
+search, parsed with `--print_config`; the values users rely on; the parts a preset names
+(`trainer: trainer/paper.yaml`) and the groups a preset writes out instead; conf/ holds no evidence file."""
 
 from __future__ import annotations
 
@@ -23,18 +24,20 @@ from dvo.tune import Search
 
 ROOT = Path(__file__).parents[1]
 CONF = ROOT / "conf"
+STUDY_CONF = ROOT / "study" / "conf"
 GROUPS = ("trainer", "model", "data")
 
 
-def _files(*patterns: str) -> list[str]:
-    """conf/ files matching `patterns`, as paths relative to the project root (as users and sweeps name them)."""
-    return sorted(p.relative_to(ROOT).as_posix() for pattern in patterns for p in CONF.glob(pattern))
+def _files(*patterns: str, under: Path = CONF) -> list[str]:
+    """Files under `under` (conf/) matching `patterns`, as paths relative to the project root (as users and sweeps
+    name them)."""
+    return sorted(p.relative_to(ROOT).as_posix() for pattern in patterns for p in under.glob(pattern))
 
 
 PRESETS = _files("*.yaml", "stages/*.yaml")
-EXPERIMENTS = _files("experiments/*.yaml")
+EXPERIMENTS = _files("experiments/*.yaml", under=STUDY_CONF)
 PARTS = _files(*(f"{group}/*.yaml" for group in GROUPS))
-SWEEPS = _files("sweeps/*.yaml")
+SWEEPS = _files("sweeps/*.yaml") + _files("sweeps/*.yaml", under=STUDY_CONF)
 SEARCHES = _files("tune/*.yaml")
 
 
@@ -80,6 +83,16 @@ def leaves(value: Any, prefix: str = "") -> dict[str, Any]:
     if not isinstance(value, dict):
         return {prefix: value}
     return {k: v for key, sub in value.items() for k, v in leaves(sub, f"{prefix}.{key}" if prefix else key).items()}
+
+
+def test_conf_holds_what_a_user_runs_and_the_study_its_evidence():
+    """conf/ keeps the presets, their parts, the platform's sweeps and searches (at most 30 files); every evidence
+    file is the study's (study/conf/)."""
+    in_conf = [p.relative_to(CONF).as_posix() for p in CONF.rglob("*.yaml")]
+    assert len(in_conf) <= 30, len(in_conf)
+    assert not [name for name in in_conf if "evidence" in name or name.startswith("experiments/")]
+    assert EXPERIMENTS and all(Path(name).name.startswith("evidence") for name in EXPERIMENTS)
+    assert all(Path(name).name.startswith("evidence_") for name in SWEEPS if name.startswith("study/"))
 
 
 @pytest.mark.parametrize("preset", PRESETS)
@@ -199,7 +212,7 @@ def test_every_part_is_named_by_a_preset():
 
 
 def test_later_configs_and_dotted_options_override_the_parts():
-    config = resolved(*configs("conf/demo.yaml", "conf/experiments/evidence.yaml"), "--trainer.max_steps", "7",
+    config = resolved(*configs("conf/demo.yaml", "study/conf/experiments/evidence.yaml"), "--trainer.max_steps", "7",
                       "--model.init_args.network.init_args.mode", "no_temporal", "--data.init_args.seq_len", "5",
                       "--model.init_args.lr", "0.5", "--monitor", "val/ate", "--seed_everything", "3")
     assert (config["trainer"]["max_steps"], config["trainer"]["enable_progress_bar"]) == (7, False)

@@ -1,10 +1,10 @@
 """Precise BatchNorm statistics of a trained `VOModule`: recomputed over many of its own training batches with the
 weights fixed (`dvo.model.batchnorm`), flip-balanced where the run trained with flips, at the end of `dvo fit`
-(`--precise_bn_batches N`, `PreciseBatchNorm`) or afterwards (`scripts/precise_bn.py`).
+(`--precise_bn_batches N`, `PreciseBatchNorm`) or afterwards (`study/scripts/precise_bn.py`).
 
 Flip-balanced: each batch is used as it is augmented and mirrored (`flip_window`). With plain batches the share of
 mirrored windows among them biases the predicted yaw rate, and the recomputed statistics depend on the draw
-(docs/results.md, "BatchNorm statistics: where the checkpoint noise comes from").
+(study/notebook.md, "BatchNorm statistics: where the checkpoint noise comes from").
 """
 
 from __future__ import annotations

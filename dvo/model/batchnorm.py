@@ -2,7 +2,7 @@
 plain average over many training batches instead of the exponential average of the last few (momentum 0.1
 weighs the last 10 batches of 8 windows most).
 
-Measured (docs/results.md, "BatchNorm statistics: where the checkpoint noise comes from"): in the demo recipe
+Measured (study/notebook.md, "BatchNorm statistics: where the checkpoint noise comes from"): in the demo recipe
 the running statistics of the last batches bias the predicted yaw rate, and the bias drifts from one
 checkpoint to the next, so a run's t_rel moves by several points between checkpoints with the same weights
 learned; recomputed over 100 training batches the same weights drift far less.

@@ -1,7 +1,7 @@
 """Test-time interventions on Refining: what a trained network's memory and correction change.
 
-With the weights fixed, one part of Refining is switched off while the network runs (docs/results.md, "What
-the memory changes at test time"; `scripts/interventions.py` scores them on a run's test set):
+With the weights fixed, one part of Refining is switched off while the network runs (study/notebook.md, "What
+the memory changes at test time"; `study/scripts/interventions.py` scores them on a run's test set):
 
 * `uniform` - alpha uniform over the filled slots (the `no_temporal` path, the same weights);
 * `zeroed` - the memory's slots zeroed before Refining reads them (alpha then uniform too);
