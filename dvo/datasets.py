@@ -7,7 +7,8 @@ and whether `dvo synth` renders it (`SyntheticLayout`). `profile(name)` looks on
 choices of datasets, formats and synthetic layouts are derived from `PROFILES`.
 
 Adding a dataset (EuRoC, 7-Scenes) is one profile here plus one reader: a `dvo.data.<name>` module whose
-`read_sequence` returns `Sequence(..., dataset="<name>", ...)` and whose `list_sequences` lists a root,
+`read_sequence` returns `Sequence(..., dataset=DATASET, ...)` (its own `DATASET = "<name>"`: a reader never
+imports this registry back) and whose `list_sequences` lists a root,
 wired in by two small functions like `_read_kitti` / `_list_kitti` below. It reuses a format and an
 evaluation (its stamped ground truth converted to TUM files, say) unless it brings its own; every choice
 list (`--dataset`, `--format`, `dvo synth --layout`) and the default rotation weights follow the registry.

@@ -17,10 +17,10 @@ import numpy as np
 
 from dvo.data.images import image_size
 from dvo.data.sequence import Sequence
-from dvo.datasets import KITTI
 from dvo.errors import DataError, FormatError
 from dvo.trajectory import read_kitti
 
+DATASET = "kitti"  # `Sequence.dataset` of its sequences: the name of its profile, `dvo.datasets.KITTI`
 KITTI_TRAIN = ["00", "02", "08", "09"]  # the paper's training split
 KITTI_TEST = ["03", "04", "05", "06", "07", "10"]  # the paper's test split
 CAMERAS = ("image_0", "image_1", "image_2", "image_3")
@@ -114,7 +114,7 @@ def read_sequence(root: str | Path, name: str, camera: str = "image_2") -> Seque
         if len(poses) != len(frames):
             raise DataError(f"{pose_file}: {len(poses)} poses for the {len(frames)} frames of sequence {name} "
                             f"({image_dir})")
-    return Sequence(name, KITTI.name, frames, timestamps, poses, intrinsics, image_size(frames[0]))
+    return Sequence(name, DATASET, frames, timestamps, poses, intrinsics, image_size(frames[0]))
 
 
 def list_sequences(root: str | Path) -> list[str]:

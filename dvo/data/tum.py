@@ -20,12 +20,12 @@ import torch
 
 from dvo.data.images import image_size
 from dvo.data.sequence import Sequence
-from dvo.datasets import TUM
 from dvo.errors import DataError, FormatError
 from dvo.trajectory import MAX_DT, associate, read_tum
 
 # The paper's 10 test sequences (Table 5). The paper's table says fr2/large_cabinet; TUM publishes it as
 # freiburg3_large_cabinet (1011 frames, as the table counts).
+DATASET = "tum"  # `Sequence.dataset` of its sequences: the name of its profile, `dvo.datasets.TUM`
 TUM_TEST = [
     "rgbd_dataset_freiburg2_desk",
     "rgbd_dataset_freiburg2_360_kidnap",
@@ -150,7 +150,7 @@ def read_sequence(folder: str | Path, missing_gt: str = "drop", max_dt: float = 
     poses[index_frame.numpy()] = gt.poses[index_gt].numpy()
     keep = np.flatnonzero(matched)
     frames = [frames[i] for i in keep]
-    return Sequence(folder.name, TUM.name, frames, stamps[keep], poses[keep], read_intrinsics(folder),
+    return Sequence(folder.name, DATASET, frames, stamps[keep], poses[keep], read_intrinsics(folder),
                     image_size(frames[0]))
 
 

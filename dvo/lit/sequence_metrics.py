@@ -14,9 +14,6 @@ Keys of a dataset that saw no sequence are left out.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Iterable, Iterator
-from contextlib import contextmanager, nullcontext
-from typing import TYPE_CHECKING, Any
 
 import torch
 from torch import nn
@@ -27,10 +24,6 @@ from dvo.metrics.ate import AbsoluteTrajectoryError
 from dvo.metrics.kitti import KittiDrift
 from dvo.metrics.motion import MotionCorrelation, is_constant, motion_diagnostics
 from dvo.metrics.tum import RelativePoseError
-from dvo.model.network import AdaptiveMemoryVO, Mode
-
-if TYPE_CHECKING:
-    from dvo.lit.vo_module import VOModule  # which imports this module
 
 
 class SequenceMetrics(nn.Module):
@@ -92,46 +85,3 @@ class SequenceMetrics(nn.Module):
         for metric in (self.kitti, self.rpe, self.ate, self.motion):
             metric.reset()
         self.trajectories = {}
-
-
-@contextmanager
-def ablated(network: AdaptiveMemoryVO, mode: str) -> Iterator[None]:
-    """Temporarily evaluate a `full` network as `no_temporal` or `no_spatial` (or `full`)."""
-    if network.mode is not Mode.FULL:
-        raise ValueError(f"attention ablation needs a network in 'full' mode, got {network.mode.value!r}")
-    refining = network.refining
-    saved = refining.temporal, refining.spatial
-    refining.temporal = mode != Mode.NO_TEMPORAL.value
-    refining.spatial = mode != Mode.NO_SPATIAL.value
-    try:
-        yield
-    finally:
-        refining.temporal, refining.spatial = saved
-
-
-@torch.no_grad()
-def evaluate_sequences(
-    module: VOModule,
-    dataloaders: Iterable[Any] | Any,
-    seq_len: int | None = None,
-    ablation: str | None = None,
-) -> dict[str, float]:
-    """Metrics of `module.predict_sequence` over every sequence of `dataloaders` (one sequence a batch).
-
-    Args:
-        module: a `VOModule`.
-        dataloaders: a loader of whole sequences, or a list of them (`trainer.val_dataloaders`).
-        seq_len: window length of the sliding-window inference (default: the module's `eval_seq_len`).
-        ablation: evaluate a `full` network as "no_temporal" / "no_spatial" (see `callbacks.ablated`).
-    """
-    loaders = dataloaders if isinstance(dataloaders, list | tuple) else [dataloaders]
-    metrics = SequenceMetrics().to(module.device)
-    with ablated(module.network, ablation) if ablation else nullcontext():
-        for index, loader in enumerate(loaders):
-            for batch in loader:
-                batch = module.transfer_batch_to_device(batch, module.device, index)
-                batch = module.on_after_batch_transfer(batch, index)
-                est = module.predict_sequence(batch["images"][0], seq_len, batch["dataset"][0])
-                gt, stamps = batch["poses"][0], batch["timestamps"][0]
-                metrics.update(est, gt, stamps, batch["sequence"][0], batch["dataset"][0])
-    return metrics.compute()
