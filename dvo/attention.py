@@ -21,6 +21,7 @@ import torch
 from matplotlib.figure import Figure
 
 from dvo import plots
+from dvo.atomic import replacing
 from dvo.errors import ConfigError, DataError
 from dvo.model.memory import EMPTY
 from dvo.model.network import AdaptiveMemoryVO, VOOutput
@@ -44,10 +45,9 @@ class AttentionRecord:
     slot_frame: np.ndarray
 
     def save(self, path: str | Path) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, alpha=self.alpha, beta=self.beta, slot_frame=self.slot_frame)
-        return path
+        with replacing(path) as tmp:
+            np.savez_compressed(tmp, alpha=self.alpha, beta=self.beta, slot_frame=self.slot_frame)
+        return Path(path)
 
     @classmethod
     def load(cls, path: str | Path) -> AttentionRecord:

@@ -25,7 +25,6 @@ and `<seq>.json` (status summary, per-frame status and metrics); `results_table`
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import asdict, dataclass
@@ -44,6 +43,8 @@ from dvo.data.sequence import Sequence, SequenceReader
 from dvo.datasets import DRIFT, profile
 from dvo.errors import ConfigError, DataError
 from dvo.evaluation import evaluate_kitti, evaluate_tum
+from dvo.jsonfile import write_json
+from dvo.names import inside
 from dvo.trajectory import Trajectory
 
 DETECTORS = ("orb", "fast")
@@ -459,21 +460,8 @@ def evaluate(result: BaselineResult, sequence: Sequence) -> dict:
 
 def write_result(out: Path, result: BaselineResult, metrics: dict) -> None:
     """`out/<seq>.txt` (KITTI or TUM trajectory) and `out/<seq>.json` (summary and metrics)."""
-    out.mkdir(parents=True, exist_ok=True)
-    profile(result.dataset).trajectory.write(out / f"{result.name}.txt", trajectory_of(result))
-    record = {**result.summary(), "metrics": metrics}
-    (out / f"{result.name}.json").write_text(json.dumps(_json_safe(record), indent=2) + "\n")
-
-
-def _json_safe(value):
-    """`value` with nan floats as None (JSON null) and numpy scalars as Python numbers."""
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    return None if isinstance(value, float) and math.isnan(value) else value
+    profile(result.dataset).trajectory.write(inside(out, out / f"{result.name}.txt"), trajectory_of(result))
+    write_json(out / f"{result.name}.json", {**result.summary(), "metrics": metrics})
 
 
 def _cell(value: float | None, digits: int) -> str:

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import os
 import pickle
-import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,27 +10,15 @@ from typing import Any
 
 import torch
 
+from dvo.atomic import open_atomic
 from dvo.errors import ConfigError
 
 
 def atomic_torch_save(obj: Any, path: str | Path) -> None:
-    """`torch.save` to a temporary file in the same folder, fsync, then `os.replace`.
-
-    A process killed at any moment leaves either the previous file or the new one, never a
-    truncated one: `os.replace` is atomic on POSIX file systems.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            torch.save(obj, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """`torch.save` through `dvo.atomic.open_atomic`: a process killed at any moment, or a full disk, leaves the
+    previous file or the new one, never a truncated one; a failed write is a one-line `WriteError`."""
+    with open_atomic(path, "wb") as f:
+        torch.save(obj, f)
 
 
 class CheckpointError(ConfigError):

@@ -44,3 +44,16 @@ class RunInUseError(DvoError):
     tell a cell that runs elsewhere from one that failed."""
 
     status = 75  # EX_TEMPFAIL of sysexits.h: try again later
+
+
+class WriteError(DvoError):
+    """A file cannot be written: a full disk, a read-only file system, a refused permission (`dvo.atomic`).
+
+    Args:
+        path: the file, None when the failed write did not name it.
+        reason: why, `no space left on device (12 MiB free)`.
+    """
+
+    def __init__(self, path: str | Path | None, reason: str) -> None:
+        self.path = None if path is None else Path(path)
+        super().__init__(f"cannot write{'' if path is None else f' {path}'}: {reason}")

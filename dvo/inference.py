@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import copy
 import inspect
-import json
 import resource
 import time
 from dataclasses import dataclass, field
@@ -35,8 +34,10 @@ from dvo.data.camera import Camera
 from dvo.data.footage import FOOTAGE_FORMAT, FOOTAGE_PLANE
 from dvo.data.sequence import FrameSource, Sequence, SequenceReader
 from dvo.errors import ConfigError, DataError
+from dvo.jsonfile import write_json
 from dvo.lit.vo_module import VOModule
 from dvo.model.streaming import StreamingVO
+from dvo.names import inside
 from dvo.trajectory import Trajectory, write_trajectory
 from dvo.yamlfile import read_mapping
 
@@ -280,8 +281,8 @@ def write_prediction(out: Path, name: str, prediction: Prediction, fmt: str, ste
     """`out/<stem>.txt`, `out/<stem>.json` (the summary of sequence `name`) and, with attention,
     `out/<stem>_attention.npz`, `stem` defaulting to `name`; returns the .txt."""
     stem = stem or name
-    path = write_trajectory(out / f"{stem}.txt", prediction.trajectory, fmt)
-    (out / f"{stem}.json").write_text(json.dumps(prediction.summary(name), indent=2) + "\n")
+    path = write_trajectory(inside(out, out / f"{stem}.txt"), prediction.trajectory, fmt)
+    write_json(out / f"{stem}.json", prediction.summary(name))
     if prediction.attention is not None:
         prediction.attention.record.save(out / f"{stem}_attention.npz")
     return path

@@ -17,6 +17,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
+from dvo.atomic import replacing
+
 if TYPE_CHECKING:
     import torch
 
@@ -100,9 +102,10 @@ def save_drift(results: Mapping[str, dict], title: str, folder: str | Path, pref
 
 
 def save(fig: Figure, path: str | Path) -> Path:
-    """Write `fig` as PNG to `path` (parents created) and close it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    """Write `fig` as PNG to `path` (parents created, atomically: `dvo.atomic`) and close it."""
+    try:
+        with replacing(path) as tmp:
+            fig.savefig(tmp, dpi=100)
+    finally:
+        plt.close(fig)
+    return Path(path)

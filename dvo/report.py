@@ -45,6 +45,7 @@ import lightning as L
 import numpy as np
 
 from dvo import attention, plots, tables
+from dvo.atomic import write_text
 from dvo.core.stretches import stretch_error, stretches
 from dvo.data.sequence import SequenceReader
 from dvo.datasets import DRIFT, PROFILES, profile
@@ -105,11 +106,12 @@ class Method:
 
 
 def run_values(run: RunDir) -> dict[str, float]:
-    """Test metrics of `results.json` (else the last validation's), without the `test/` or `val/` prefix."""
+    """Test metrics of `results.json` (else the last validation's), without the `test/` or `val/` prefix; a
+    metric without a value (null: t_rel of a sequence shorter than KITTI's 100 m segments) is nan, printed `-`."""
     if not run.results.is_file():
         raise DataError(f"{run.results}: the run has no results (did `dvo fit` / `dvo test` finish?)")
     split, values = RunResults.read(run).final()
-    return {k.removeprefix(f"{split}/"): float(v) for k, v in values.items()}
+    return {k.removeprefix(f"{split}/"): math.nan if v is None else float(v) for k, v in values.items()}
 
 
 def run_method(root: Path, label: str | None = None, sweep: str | None = None,
@@ -492,6 +494,4 @@ def build_report(paths: list[Path], out: Path, baseline: Path | None = None, bas
         table.write_csv(out)
         lines += [table.markdown(), f"CSV: [{table.name}.csv]({table.name}.csv)", ""]
     lines += ["## Plots", ""] + [f"![{p.stem}]({p.name})" for p in pictures]
-    report = out / "report.md"
-    report.write_text("\n".join(lines) + "\n")
-    return report
+    return write_text(out / "report.md", "\n".join(lines) + "\n")

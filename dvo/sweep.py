@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from dvo import tables
+from dvo.atomic import write_text
 from dvo.errors import FormatError
 from dvo.lit.run import RunResults
 from dvo.runner import (
@@ -147,8 +148,6 @@ def summary_rows(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]],
 
 def write_summary(rows: list[dict[str, Any]], folder: Path) -> tuple[Path, Path]:
     """`summary.md` and `summary.csv` in `folder`; returns both paths."""
-    folder.mkdir(parents=True, exist_ok=True)
     columns = list(rows[0])
-    md = folder / "summary.md"
-    md.write_text(tables.markdown(columns, rows))
+    md = write_text(folder / "summary.md", tables.markdown(columns, rows))
     return md, tables.write_csv(folder / "summary.csv", columns, rows)

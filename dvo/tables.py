@@ -7,6 +7,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from dvo.atomic import open_atomic
+
 MISSING = "-"  # a cell without a value
 
 
@@ -23,8 +25,8 @@ def markdown(columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> str:
 
 
 def write_csv(path: Path, columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> Path:
-    """`rows` as CSV with a header; a column a row lacks is `MISSING`. Returns `path`."""
-    with path.open("w", newline="") as f:
+    """`rows` as CSV with a header, written atomically; a column a row lacks is `MISSING`. Returns `path`."""
+    with open_atomic(path, newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(columns), restval=MISSING)
         writer.writeheader()
         writer.writerows(rows)

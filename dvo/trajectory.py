@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from dvo import geometry
+from dvo.atomic import open_atomic
 from dvo.core import association
 from dvo.core import trajectory as files
 from dvo.core.association import MAX_DT
@@ -43,19 +44,21 @@ def read_tum(path: str | Path) -> Trajectory[torch.Tensor]:
 
 
 def write_kitti(path: str | Path, trajectory: Trajectory[torch.Tensor]) -> None:
-    """Write the poses as a KITTI pose file (3x4 row-major per line)."""
+    """Write the poses as a KITTI pose file (3x4 row-major per line), atomically (`dvo.atomic`)."""
     rows = trajectory.poses[:, :3, :].reshape(-1, KITTI_COLUMNS).double().numpy()
-    np.savetxt(path, rows, fmt=_FLOAT_FORMAT)
+    with open_atomic(path) as f:
+        np.savetxt(f, rows, fmt=_FLOAT_FORMAT)
 
 
 def write_tum(path: str | Path, trajectory: Trajectory[torch.Tensor]) -> None:
-    """Write a TUM trajectory file (`timestamp tx ty tz qx qy qz qw`, one header comment)."""
+    """Write a TUM trajectory file (`timestamp tx ty tz qx qy qz qw`, one header comment), atomically."""
     if trajectory.timestamps is None:
         raise ValueError("a TUM file needs timestamps")
     poses = trajectory.poses.double()
     q = geometry.rotmat_to_quat(poses[:, :3, :3], order="xyzw")
     rows = torch.cat([trajectory.timestamps.double()[:, None], poses[:, :3, 3], q], dim=-1).numpy()
-    np.savetxt(path, rows, fmt=_FLOAT_FORMAT, header="timestamp tx ty tz qx qy qz qw")
+    with open_atomic(path) as f:
+        np.savetxt(f, rows, fmt=_FLOAT_FORMAT, header="timestamp tx ty tz qx qy qz qw")
 
 
 def associate(
@@ -88,7 +91,5 @@ def file_format(fmt: str, dataset: str) -> str:
 
 def write_trajectory(path: str | Path, trajectory: Trajectory, fmt: str) -> Path:
     """Write `trajectory` as a `kitti` or `tum` file at `path` (parents created); returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     TRAJECTORY_FORMATS[fmt].write(path, trajectory)
-    return path
+    return Path(path)

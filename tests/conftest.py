@@ -1,6 +1,7 @@
 """Shared fixtures."""
 
 import contextlib
+import errno
 import json
 import os
 import pwd
@@ -233,3 +234,42 @@ def slurm_cluster() -> Iterator[Path]:
     finally:
         stop()
         shutil.rmtree(root, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def _tmpfs(folder: Path, options: str) -> Iterator[Path]:
+    """A tmpfs mounted at `folder` with mount `options`; skips where the test may not mount one."""
+    folder.mkdir(parents=True, exist_ok=True)
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(folder)], capture_output=True).returncode:
+        pytest.skip("cannot mount a tmpfs here (not root, or no mount permission)")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", "-l", str(folder)], check=True)
+
+
+@pytest.fixture
+def full_disk(tmp_path: Path) -> Iterator[Path]:
+    """A real tmpfs with no byte free."""
+    with _tmpfs(tmp_path / "full", "size=64k") as folder:
+        with (folder / "filler").open("wb", buffering=0) as f:
+            try:
+                while True:
+                    f.write(b"\0" * 4096)
+            except OSError as err:
+                assert err.errno == errno.ENOSPC
+        yield folder
+
+
+@pytest.fixture
+def small_disk(tmp_path: Path) -> Iterator[Path]:
+    """A real empty 1 MiB tmpfs: room for a tiny run's logs and plots, not for its checkpoint."""
+    with _tmpfs(tmp_path / "small", "size=1m") as folder:
+        yield folder
+
+
+@pytest.fixture
+def read_only(tmp_path: Path) -> Iterator[Path]:
+    """A real read-only tmpfs (as root, `chmod 555` refuses nothing)."""
+    with _tmpfs(tmp_path / "ro", "ro,size=64k") as folder:
+        yield folder

@@ -13,7 +13,7 @@ import yaml
 from dvo import plots
 from dvo.cli import main as dvo
 from dvo.errors import DataError
-from dvo.report import LOST, Method, average, build_report, collect, seed_tables
+from dvo.report import LOST, Method, average, build_report, collect, kitti_table, seed_tables
 from tests.conftest import DEMO_CONFIG
 
 FRAMES = 150  # > 100 m of car motion: KITTI drift has segments
@@ -230,3 +230,15 @@ def test_a_test_run_of_another_checkpoint_predicts_from_it(swept: Path, tmp_path
     (tested / "config.yaml").write_text("ckpt_path: null\n")
     with pytest.raises(DataError, match="no weights to predict from"):
         checkpoint_of(RunDir(tested))
+
+
+def test_a_metric_without_a_value_is_a_dash(tmp_path: Path) -> None:
+    """A validation sequence shorter than KITTI's 100 m segments has t_rel null in results.json (issue 35)."""
+    run = tmp_path / "short"
+    run.mkdir()
+    values = {"val/t_rel/01": None, "val/r_rel/01": None, "val/ate/01": 0.5}
+    (run / "results.json").write_text(json.dumps({"fit": {"status": "finished", "val": values}}))
+    table = kitti_table(collect([run]))
+    assert table is not None
+    assert table.rows == [{"Method": "short", "01 t_rel": "-", "01 r_rel": "-", "Avg t_rel": "-", "Avg r_rel": "-"}]
+    assert "| short | - | - | - | - |" in table.markdown()

@@ -12,7 +12,8 @@ here: nothing outside `dvo.cli` imports it (tests/test_cli_layout.py walks the i
 starts `dvo fit` runs (`sweep`, `tune`, `demo`) sets `FIT_ARGUMENTS = True`: the arguments after the first
 `--` go to every run's `dvo fit` as `args.fit_args` (`dvo sweep FILE -- --trainer.max_steps 50`); other
 commands take nothing after `--`. A `DvoError` is the one error boundary: `dvo CMD: error: ...` and exit
-status 2 (a `UsageError` also prints the command's usage line; a `RunInUseError`, a run another process holds, 75).
+status 2 (a `UsageError` also prints the command's usage line; a `RunInUseError`, a run another process holds, 75);
+so is a write that a library made on a full or read-only disk (`dvo.atomic.write_error`).
 
 A closed standard output (`dvo evaluate ... | head -1`) is not an error of the command: once a write meets
 the closed pipe, stdout is pointed at `os.devnull` (the recipe of the Python docs' note on SIGPIPE) and the
@@ -31,6 +32,7 @@ from contextlib import contextmanager
 from types import ModuleType
 from typing import Any, TextIO
 
+from dvo.atomic import write_error
 from dvo.errors import DvoError, UsageError
 
 # PyTorch's CPU tensors of 2 MiB and more on transparent huge pages, unless the environment says otherwise: read
@@ -155,8 +157,17 @@ def _run(argv: list[str]) -> int:
             return 2
         return _command(name, rest)
     except DvoError as err:
-        print(f"dvo {name}: error: {err}", file=sys.stderr)
-        return err.status
+        return _error(name, err)
+    except Exception as err:  # a write a library made (Lightning's logs, a lock file) on a full or read-only disk
+        if (error := write_error(err)) is None:
+            raise
+        return _error(name, error)
+
+
+def _error(name: str, err: DvoError) -> int:
+    """`dvo CMD: error: ...` on stderr; returns the error's exit status."""
+    print(f"dvo {name}: error: {err}", file=sys.stderr)
+    return err.status
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -13,7 +13,6 @@ The command imports neither torch nor, without `--plots`, matplotlib.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
@@ -37,7 +36,7 @@ from dvo.evaluation import (
     evaluate_tum_sequences,
     fit_estimate,
 )
-from dvo.jsonfile import without_nan
+from dvo.jsonfile import write_json
 from dvo.names import check_name
 from dvo.texttable import render
 
@@ -222,8 +221,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         out = {"format": args.format, "align": align.value, "ate_alignment": ate_alignment(align).value}
         out |= result if directory else result["sequences"][SINGLE]
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(without_nan(out), indent=2) + "\n")
+        write_json(args.json, out)
     if args.plots:
         _write_plots(args.plots, pairs, result, dataset, align, directory, args.max_dt)
     return 0

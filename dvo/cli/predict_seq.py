@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from dvo.atomic import check_folder
 from dvo.cli.arguments import add_sequence_arguments, parse_intrinsics, parse_size, positive_float, positive_int
 from dvo.data.camera import pinhole
 from dvo.data.footage import DEFAULT_FPS, FOOTAGE, FOOTAGE_FORMAT, open_footage
@@ -96,6 +97,7 @@ def readers(args: argparse.Namespace, network: LoadedNetwork, K: np.ndarray | No
 
 def run(args: argparse.Namespace) -> int:
     check_options(args)
+    check_folder(args.out)
     K = pinhole(*parse_intrinsics(args.intrinsics)) if args.dataset == FOOTAGE else None
     network = load_network(args.ckpt, args.config, args.device)
     with progress_bar() as progress:

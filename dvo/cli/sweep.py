@@ -16,6 +16,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from dvo.atomic import write_text
 from dvo.errors import ConfigError, DvoError, RunInUseError
 from dvo.runner import RunSpec, check_options, execute, forward_sigterm, is_finished, shared_cores
 from dvo.slurm import batch_script, parse_directives, requeue_on_warning, submit
@@ -72,7 +73,7 @@ def _submit(sweep: Sweep, cells: list[tuple[dict[str, Any], RunSpec]], todo: lis
                         "--runs-dir", args.runs_dir]
         script = folder / "sweep.sbatch"
         directives = {**sweep.slurm, **parse_directives(args.slurm)}
-        script.write_text(batch_script(sweep.name, todo, folder.resolve() / "%A_%a.out", cell_command, extra,
+        write_text(script, batch_script(sweep.name, todo, folder.resolve() / "%A_%a.out", cell_command, extra,
                                         directives))
         job = submit(script, wait=args.wait)
         print(f"dvo sweep {sweep.name}: {len(todo)} of {len(cells)} cells submitted as array job {job} "

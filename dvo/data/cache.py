@@ -2,9 +2,9 @@
 
 The manifest `<stem>.json` beside the data holds the key: the source frame files with their sizes and
 modification times, and the target size. A cache is used only when its manifest's key equals the
-current one, so changing a frame or the size rebuilds it. Writes are atomic: the data goes to a
-temporary file that `os.replace` renames (the data file name carries the key's hash), and the manifest
-is written the same way last, so an interrupted prepare never leaves a cache that looks valid.
+current one, so changing a frame or the size rebuilds it. Writes are atomic (`dvo.atomic`): the data goes to a
+temporary file renamed over it (the data file name carries the key's hash), and the manifest is written the
+same way last, so an interrupted prepare never leaves a cache that looks valid.
 
 The manifest also records the data file's size and SHA-256. The size is checked every time a cache is
 looked up (one `stat`), so a truncated or overwritten data file is rebuilt instead of failing on read;
@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dvo.atomic import replacing, write_errors, write_text
 from dvo.data.sequence import Sequence, SequenceReader, decode_frame
 
 DEFAULT_CACHE_DIR = "data/cache"  # the frame cache of the DataModules and `dvo data prepare`
@@ -96,31 +97,28 @@ class FrameCache:
         return None if problem else data
 
     def build(self, sequence: Sequence, size: tuple[int, int]) -> Path:
-        """Decode, resize and write every frame; returns the data file."""
-        self.directory.mkdir(parents=True, exist_ok=True)
+        """Decode, resize and write every frame (`dvo.atomic.replacing`, the file's room claimed before the memory
+        map is written, so that a full disk is a one-line `WriteError`, not a SIGBUS); returns the data file."""
         stem = self._stem(sequence, size)
         manifest = self.directory / f"{stem}.json"
-        manifest.unlink(missing_ok=True)
+        with write_errors(manifest):
+            manifest.unlink(missing_ok=True)
         key = json.dumps(cache_key(sequence, size))
         data = self.directory / f"{stem}-{_digest(key)}.npy"
-        partial = data.with_name(f"{data.name}.tmp-{os.getpid()}")
-        frames = np.lib.format.open_memmap(partial, mode="w+", dtype=np.uint8, shape=(len(sequence), *size, 3))
-        try:
+        with replacing(data) as partial:
+            frames = np.lib.format.open_memmap(partial, mode="w+", dtype=np.uint8, shape=(len(sequence), *size, 3))
+            with partial.open("r+b") as f:
+                os.posix_fallocate(f.fileno(), 0, os.fstat(f.fileno()).st_size)
             for index in range(len(sequence)):
                 frames[index] = decode_frame(sequence, index, size)
             frames.flush()
             del frames
             record = {"data": data.name, "key": json.loads(key), "bytes": partial.stat().st_size,
                       "sha256": file_sha256(partial)}
-            os.replace(partial, data)
-        finally:
-            partial.unlink(missing_ok=True)
         for old in self.directory.glob(f"{stem}-*.npy"):
             if old != data:
                 old.unlink()
-        partial_manifest = manifest.with_name(f"{manifest.name}.tmp-{os.getpid()}")
-        partial_manifest.write_text(json.dumps(record))
-        os.replace(partial_manifest, manifest)
+        write_text(manifest, json.dumps(record))
         return data
 
     def get(self, sequence: Sequence, size: tuple[int, int]) -> Path:

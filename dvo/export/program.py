@@ -17,9 +17,8 @@ and its world pose; the driver (`dvo.export.runtime`) anchors each window there,
 
 from __future__ import annotations
 
+import io
 import logging
-import os
-import tempfile
 from collections.abc import Callable
 from enum import Enum
 from pathlib import Path
@@ -27,6 +26,7 @@ from pathlib import Path
 import torch
 from torch import nn
 
+from dvo.atomic import replacing
 from dvo.export.metadata import INPUT_NAME, METADATA_FILE, METADATA_KEY, OUTPUT_NAME, ExportMetadata
 from dvo.model.network import AdaptiveMemoryVO
 
@@ -77,7 +77,9 @@ class WindowStep(nn.Module):
 def _write_torch_export(step: WindowStep, example: torch.Tensor, metadata: ExportMetadata, path: Path) -> None:
     with torch.no_grad():
         program = torch.export.export(step, (example,))
-    torch.export.save(program, path, extra_files={METADATA_FILE: metadata.to_json()})
+    buffer = io.BytesIO()  # torch's archive writer loses a failed write's errno, and aborts the process on it
+    torch.export.save(program, buffer, extra_files={METADATA_FILE: metadata.to_json()})
+    path.write_bytes(buffer.getbuffer())
 
 
 def _write_onnx(step: WindowStep, example: torch.Tensor, metadata: ExportMetadata, path: Path) -> None:
@@ -98,15 +100,7 @@ WRITERS: dict[ExportFormat, Callable[[WindowStep, torch.Tensor, ExportMetadata, 
 def write_program(step: WindowStep, metadata: ExportMetadata, path: str | Path, fmt: ExportFormat) -> Path:
     """Export `step` for frames of `metadata.input_shape` with `metadata` inside, atomically (a killed export
     leaves no partial file at `path`)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     example = torch.zeros(metadata.input_shape, dtype=torch.uint8)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=fmt.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        WRITERS[fmt](step, example, metadata, Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    with replacing(path) as tmp:
+        WRITERS[fmt](step, example, metadata, tmp)
+    return Path(path)

@@ -28,6 +28,7 @@ from lightning.pytorch.cli import LightningArgumentParser, LightningCLI, SaveCon
 from lightning.pytorch.loggers import CSVLogger, Logger, WandbLogger
 from lightning.pytorch.utilities.exceptions import SIGTERMException
 
+from dvo.atomic import replacing
 from dvo.checkpoint import CheckpointError
 from dvo.errors import DataError
 from dvo.lit.callbacks import LastCheckpoint, ResultsCallback, StepProgressBar
@@ -51,9 +52,8 @@ class RunConfigCallback(SaveConfigCallback):
 
     def setup(self, trainer: Trainer, pl_module: Any, stage: str) -> None:
         if trainer.is_global_zero:
-            path = Path(trainer.default_root_dir) / self.config_filename
-            path.parent.mkdir(parents=True, exist_ok=True)
-            self.parser.save(self.config, path, skip_unset=False, overwrite=True, multifile=False)
+            with replacing(Path(trainer.default_root_dir) / self.config_filename) as path:
+                self.parser.save(self.config, path, skip_unset=False, overwrite=True, multifile=False)
 
     def on_save_checkpoint(self, trainer: Trainer, pl_module: Any, checkpoint: dict[str, Any]) -> None:
         checkpoint[DATA_CONFIG_KEY] = plain(values(self.config).get("data"))

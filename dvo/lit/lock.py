@@ -21,6 +21,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from dvo.atomic import write_errors
 from dvo.errors import RunInUseError
 
 LOCK_NAME = "lock"
@@ -66,14 +67,17 @@ def run_lock(root: Path, command: str) -> Iterator[None]:
     Raises:
         RunInUseError: another process holds it; the message names that process.
     """
-    root.mkdir(parents=True, exist_ok=True)
-    fd = os.open(root / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
+    path = root / LOCK_NAME
+    with write_errors(path):  # the lock file is rewritten in place: its lock is on the file, not on a name
+        root.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
     try:
         if _take(fd, root):
-            os.ftruncate(fd, 0)
             who = {"pid": os.getpid(), "host": socket.gethostname(), "command": command,
                    "since": time.strftime("%Y-%m-%d %H:%M:%S %Z")}
-            os.pwrite(fd, json.dumps(who).encode() + b"\n", 0)
+            with write_errors(path):
+                os.ftruncate(fd, 0)
+                os.pwrite(fd, json.dumps(who).encode() + b"\n", 0)
         yield
     finally:
         os.close(fd)  # releases the lock

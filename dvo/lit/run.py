@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from dvo.atomic import write_text
+
 # Options that do not change what is trained, so they do not change the run's name.
 _NAME_INDEPENDENT = ("name", "runs_dir", "group", "ckpt_path", "config", "print_config", "wandb")
 
@@ -61,9 +63,8 @@ class RunDir:
         path = self.root / "wandb_id"
         if path.is_file():
             return path.read_text().strip()
-        self.root.mkdir(parents=True, exist_ok=True)
         run_id = secrets.token_hex(4)
-        path.write_text(run_id + "\n")
+        write_text(path, run_id + "\n")
         return run_id
 
 
