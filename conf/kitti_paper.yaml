@@ -5,14 +5,8 @@
 # The encoder starts from FlowNetS weights pretrained on FlyingChairs (conf/chairs_pretrain.yaml, or a
 # FlowNetPytorch checkpoint): set model.init_args.network.init_args.encoder_weights.
 seed_everything: 0
-trainer:  # conf/trainer/paper.yaml with float32 pinned (a preset cannot name a part and change a key of it)
-  accelerator: auto
-  devices: 1
-  max_steps: 150000
-  val_check_interval: 5000
-  check_val_every_n_epoch: null
-  log_every_n_steps: 50
-  num_sanity_val_steps: 0
+trainer:
+  base: trainer/paper.yaml
   precision: 32-true
 model: model/kitti_paper.yaml
 data: data/kitti.yaml

@@ -1,7 +1,8 @@
 """The files under conf/ and study/conf/ as their users give them to `dvo fit`: every preset and stage, each of the
 study's experiments after the presets its comment names, every sweep cell (the platform's and the study's) and
 search, parsed with `--print_config`; the values users rely on; the parts a preset names
-(`trainer: trainer/paper.yaml`) and the groups a preset writes out instead; conf/ holds no evidence file."""
+(`trainer: trainer/paper.yaml`) and the groups it composes from a part (`base:`, dvo.lit.presets); conf/ holds no
+evidence file."""
 
 from __future__ import annotations
 
@@ -168,46 +169,65 @@ def test_the_paper_presets():
 
 
 def test_the_paper_trainer_is_one_part():
-    """tum_paper and mixed name conf/trainer/paper.yaml and resolve to its values; kitti_paper and chairs_pretrain
-    write it out with their one change (`test_written_out_groups_differ_from_their_part_only_where_they_say`)."""
+    """tum_paper and mixed name conf/trainer/paper.yaml; kitti_paper and chairs_pretrain take it as their `base`
+    with their one change."""
     part = raw("conf/trainer/paper.yaml")
-    trainers = []
-    for preset in ("conf/tum_paper.yaml", "conf/mixed.yaml"):
-        assert raw(preset)["trainer"] == "trainer/paper.yaml", preset
-        trainers.append(resolved(*configs(preset))["trainer"])
-        assert {key: trainers[-1][key] for key in part} == part
-    assert trainers[0] == trainers[1]
-    kitti = resolved(*configs("conf/kitti_paper.yaml"))["trainer"]
-    assert {k: v for k, v in kitti.items() if k != "precision"} == {k: v for k, v in trainers[0].items()
-                                                                    if k != "precision"}
+    trainers = {preset: resolved(*configs(preset))["trainer"] for preset in (
+        "conf/tum_paper.yaml", "conf/mixed.yaml", "conf/kitti_paper.yaml", "conf/chairs_pretrain.yaml")}
+    assert raw("conf/tum_paper.yaml")["trainer"] == raw("conf/mixed.yaml")["trainer"] == "trainer/paper.yaml"
+    assert {key: trainers["conf/tum_paper.yaml"][key] for key in part} == part
+    for preset, changed in (("conf/kitti_paper.yaml", {"precision": "32-true"}),
+                            ("conf/chairs_pretrain.yaml", {"max_steps": 300000})):
+        assert raw(preset)["trainer"] == {"base": "trainer/paper.yaml", **changed}
+        assert trainers[preset] == {**trainers["conf/tum_paper.yaml"], **changed}
 
 
-# (preset, group, the part it follows, the keys where it differs): groups a preset writes out because a preset
-# cannot name a part and change a key of it; each says so in a comment.
-WRITTEN_OUT = [
-    ("conf/kitti_paper.yaml", "trainer", "conf/trainer/paper.yaml", {"precision"}),
-    ("conf/chairs_pretrain.yaml", "trainer", "conf/trainer/paper.yaml", {"max_steps"}),
-    ("conf/stages/demo_pairs.yaml", "trainer", "conf/trainer/cpu_demo.yaml",
-     {"max_steps", "val_check_interval", "log_every_n_steps"}),
-    ("conf/stages/demo_flow.yaml", "trainer", "conf/trainer/cpu_demo.yaml",
-     {"max_steps", "val_check_interval", "log_every_n_steps"}),
-    ("conf/stages/demo_pairs.yaml", "data", "conf/data/synthetic_kitti.yaml",
-     {"init_args.seq_len", "init_args.stride", "init_args.batch_size"}),
-]
+# (preset, group, the keys it overrides): groups a preset composes from the part its `base` names.
+COMPOSED = [(preset, group, {key for key in leaves(value) if key != "base"})
+            for preset in PRESETS for group, value in raw(preset).items()
+            if group in GROUPS and isinstance(value, dict) and "base" in value]
 
 
-@pytest.mark.parametrize(("preset", "group", "part", "changed"), WRITTEN_OUT,
-                         ids=[f"{p} {g}" for p, g, _, _ in WRITTEN_OUT])
-def test_written_out_groups_differ_from_their_part_only_where_they_say(preset, group, part, changed):
-    given, followed = leaves(raw(preset)[group]), leaves(raw(part))
-    assert {k for k in given.keys() | followed.keys() if given.get(k, "unset") != followed.get(k, "unset")} == changed
-    assert Path(part).relative_to("conf").as_posix() in (ROOT / preset).read_text()  # the comment names the part
+def test_the_stages_compose_their_groups():
+    assert {(preset, group) for preset, group, _ in COMPOSED} >= {
+        ("conf/stages/demo_pairs.yaml", "trainer"), ("conf/stages/demo_pairs.yaml", "data"),
+        ("conf/stages/demo_flow.yaml", "trainer"), ("conf/kitti_paper.yaml", "trainer")}
+
+
+@pytest.mark.parametrize(("preset", "group", "changed"), COMPOSED, ids=[f"{p} {g}" for p, g, _ in COMPOSED])
+def test_a_composed_group_resolves_to_its_part_with_its_overrides(preset, group, changed):
+    """The resolved group is what naming the part gives, but for the keys the preset overrides."""
+    given = raw(preset)[group]
+    part = (ROOT / preset).parent / given["base"]
+    named, composed = leaves(resolved(*configs(preset), f"--{group}", str(part))[group]), leaves(
+        resolved(*configs(preset))[group])
+    assert {key for key in named if named[key] != composed[key]} <= changed
+    assert {key: composed[key] for key in changed} == {key: value for key, value in leaves(given).items()
+                                                        if key != "base"}
+
+
+def test_bases_nest_and_a_missing_base_is_one_line(tmp_path):
+    """A part may name a `base` itself (relative to its own file); a missing one is an options error."""
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "short.yaml").write_text("base: ../trainer/cpu_demo.yaml\nmax_steps: 30\n")
+    (tmp_path / "trainer").mkdir()
+    (tmp_path / "trainer" / "cpu_demo.yaml").write_text((CONF / "trainer" / "cpu_demo.yaml").read_text())
+    preset = tmp_path / "preset.yaml"
+    preset.write_text(f"trainer:\n  base: parts/short.yaml\n  log_every_n_steps: 3\nmodel: {CONF}/model/demo.yaml\n"
+                      f"data: {CONF}/data/synthetic_kitti.yaml\n")
+    trainer = resolved(*configs(str(preset)), cwd=tmp_path)["trainer"]
+    assert (trainer["max_steps"], trainer["log_every_n_steps"], trainer["val_check_interval"]) == (30, 3, 200)
+    preset.write_text(preset.read_text().replace("parts/short.yaml", "parts/none.yaml"))
+    with _working_directory(tmp_path):
+        error = options_error(["fit", *configs(str(preset))])
+    assert error is not None and "parts/none.yaml" in error and "\n" not in error
 
 
 def test_every_part_is_named_by_a_preset():
-    named = {(ROOT / preset).parent.joinpath(value).resolve().relative_to(ROOT).as_posix()
+    named = {(ROOT / preset).parent.joinpath(value if isinstance(value, str) else value["base"]).resolve()
+             .relative_to(ROOT).as_posix()
              for preset in PRESETS for group, value in raw(preset).items()
-             if group in GROUPS and isinstance(value, str)}
+             if group in GROUPS and (isinstance(value, str) or "base" in value)}
     assert named == set(PARTS)
 
 

@@ -2,7 +2,7 @@
 # the Kinect camera (fx = 0.82 W), 4:3 frames at 96x128, 30 Hz, furnished rooms (48 boxes), the pace and reach of
 # the motion drawn per sequence (`handheld-varied`: 11-70 deg/s, 0.05-0.4 m/s, as TUM's hand-held sequences).
 # 40 training and 4 validation sequences of 300 frames from seed 20, 11-frame windows at stride 2, 8 a batch.
-# Stage 1 (conf/stages/tum_synthetic_pairs.yaml) writes it out with windows of 2 frames, 32 a batch.
+# Stage 1 (conf/stages/tum_synthetic_pairs.yaml) names it as its `base` with windows of 2 frames, 32 a batch.
 class_path: dvo.data.datamodules.SyntheticDataModule
 init_args:
   root: data/synthetic

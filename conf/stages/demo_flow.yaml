@@ -1,20 +1,14 @@
 # Stage 0 of the demo recipe (docs/training.md, "Staged training"): the paper's FlyingChairs step on data
 # the renderer makes. FlowNetS (width 1/8, batch norm: the encoder of the later stages) learns exact optical
-# flow on 2,000 rendered pairs of the car scenes (seed 100: no scene of the VO data), multi-scale EPE.
-# Stage 1 (`conf/stages/demo_pairs.yaml`) loads its encoder (`encoder_weights`); measured, it then reads
-# motion within 100-300 steps instead of 300-500 (docs/results.md).
+# flow on 2,000 rendered pairs of the car scenes (seed 100: no scene of the VO data), multi-scale EPE,
+# 1,500 steps, validation every 750. Stage 1 (`conf/stages/demo_pairs.yaml`) loads its encoder
+# (`encoder_weights`); measured, it then reads motion within 100-300 steps instead of 300-500 (docs/results.md).
 seed_everything: 0
-# The trainer is conf/trainer/cpu_demo.yaml's with 1,500 steps and validation every 750 (a log line every 50),
-# written out: a preset cannot name a part and change a key of it.
 trainer:
-  accelerator: cpu
-  devices: 1
+  base: ../trainer/cpu_demo.yaml
   max_steps: 1500
   val_check_interval: 750
-  check_val_every_n_epoch: null
   log_every_n_steps: 50
-  num_sanity_val_steps: 0
-  deterministic: true
 model: ../model/demo_flow.yaml
 data: ../data/synthetic_flow.yaml
 monitor: val/epe

@@ -1,6 +1,5 @@
 # The demo's trainer (conf/demo.yaml, stage 2 of the demo recipe): CPU, deterministic, 400 steps, validation
-# every 200. Stages 0 and 1 (conf/stages/) write it out with their own step counts: a preset cannot name a
-# part and change a key of it.
+# every 200. Stages 0 and 1 (conf/stages/) name it as their `base` with their own step counts.
 accelerator: cpu
 devices: 1
 max_steps: 400

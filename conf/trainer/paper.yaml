@@ -1,7 +1,7 @@
 # The trainer of the paper's recipes, named by conf/tum_paper.yaml and conf/mixed.yaml: any accelerator, one
 # device (several: --trainer.strategy ddp --trainer.devices N --trainer.num_nodes M), 150,000 iterations,
 # validation every 5,000. conf/kitti_paper.yaml (float32 pinned) and conf/chairs_pretrain.yaml (300,000
-# iterations) write it out with their one change: a preset cannot name a part and change a key of it.
+# iterations) name it as their `base` with their one change.
 accelerator: auto
 devices: 1
 max_steps: 150000

@@ -35,6 +35,7 @@ from dvo.lit.callbacks import LastCheckpoint, ResultsCallback, StepProgressBar
 from dvo.lit.checkpoint_io import AtomicCheckpointIO
 from dvo.lit.lock import launches_run, run_lock
 from dvo.lit.precise_bn import PreciseBatchNorm
+from dvo.lit.presets import PARSER_MODE
 from dvo.lit.resume import DATA_CONFIG_KEY, check_start, plain
 from dvo.lit.run import RunDir, run_name
 
@@ -206,6 +207,7 @@ def lightning_main(argv: list[str]) -> int:
                 save_config_callback=RunConfigCallback,
                 save_config_kwargs={"overwrite": True},
                 auto_configure_optimizers=False,
+                parser_kwargs={"parser_mode": PARSER_MODE},  # presets composed by override (dvo.lit.presets)
                 args=argv,
                 held=held,
             )
