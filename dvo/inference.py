@@ -190,7 +190,7 @@ def trained_camera(raw: dict[str, Any]) -> Camera | None:
     if data.get("class_path") != SYNTHETIC_DATA:
         return None
     from dvo import render  # the renderer, only for rendered data
-    from dvo.data.datamodules import SYNTH_IMAGE_SIZE, SyntheticDataModule
+    from dvo.data.modules.synthetic import SYNTH_IMAGE_SIZE, SyntheticDataModule
 
     defaults = {name: p.default for name, p in inspect.signature(SyntheticDataModule).parameters.items()}
     settings = {**defaults, **(data.get("init_args") or {})}

@@ -1,5 +1,6 @@
 """Windows and DataModules: the batch contract of docs/architecture.md, splits, sequences(), mixing."""
 
+import inspect
 from collections import Counter
 
 import numpy as np
@@ -45,8 +46,8 @@ def test_sequence_shorter_than_window(kitti_root):
 
 
 def test_kitti_datamodule_batches_and_sequences(kitti_root, tmp_path):
-    dm = KittiDataModule(str(kitti_root), ["00"], ["01"], [], image_size=[8, 12], seq_len=3, batch_size=2,
-                         cache_dir=str(tmp_path / "cache"))
+    dm = KittiDataModule(str(kitti_root), train_sequences=["00"], val_sequences=["01"], test_sequences=[],
+                         image_size=[8, 12], seq_len=3, batch_size=2, cache_dir=str(tmp_path / "cache"))
     dm.prepare_data()
     batch = next(iter(dm.train_dataloader()))
     assert batch["images"].shape == (2, 3, 3, 8, 12) and batch["intrinsics"].shape == (2, 3, 3)
@@ -62,8 +63,8 @@ def test_kitti_datamodule_batches_and_sequences(kitti_root, tmp_path):
 
 def test_tum_datamodule_reads_fake_layout(tmp_path):
     write_tum(tmp_path / "tum", frames=8)
-    dm = TumDataModule(str(tmp_path / "tum"), ["rgbd_dataset_freiburg1_fake"], [], [], image_size=[6, 8],
-                       seq_len=4, batch_size=5, cache_dir=None)
+    dm = TumDataModule(str(tmp_path / "tum"), train_sequences=["rgbd_dataset_freiburg1_fake"], val_sequences=[],
+                       test_sequences=[], image_size=[6, 8], seq_len=4, batch_size=5, cache_dir=None)
     batch = next(iter(dm.train_dataloader()))
     assert batch["images"].shape == (5, 4, 3, 6, 8) and set(batch["dataset"]) == {"tum"}
 
@@ -205,3 +206,20 @@ def test_an_interrupted_synthetic_render_resumes(tmp_path, monkeypatch):
     dm = SyntheticDataModule(**options)
     dm.prepare_data()
     assert calls == [1, 2] and (dm.folder / ".complete").is_file() and len(dm.sequences("train")) == 2
+
+
+def test_each_dataset_extends_the_shared_signature():
+    """KITTI and TUM give their own options and take the rest from `VODataModule` (no restated signature); the
+    parser of `dvo fit` still offers every option, and the old class paths are the same classes."""
+    from jsonargparse import ArgumentParser
+
+    from dvo.data import datamodules
+    from dvo.data.modules import base, kitti, tum
+
+    shared = [name for name in inspect.signature(base.VODataModule.__init__).parameters if name != "self"]
+    for module, own in ((kitti.KittiDataModule, ["root", "camera"]), (tum.TumDataModule, ["root", "missing_gt"])):
+        assert list(inspect.signature(module.__init__).parameters) == ["self", *own, "kwargs"]
+        parser = ArgumentParser()
+        parser.add_class_arguments(module, "data")
+        assert [action.dest for action in parser._actions][2:] == [f"data.{name}" for name in [*own, *shared]]
+    assert datamodules.KittiDataModule is kitti.KittiDataModule and datamodules.TumDataModule is tum.TumDataModule
