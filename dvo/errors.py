@@ -57,3 +57,16 @@ class WriteError(DvoError):
     def __init__(self, path: str | Path | None, reason: str) -> None:
         self.path = None if path is None else Path(path)
         super().__init__(f"cannot write{'' if path is None else f' {path}'}: {reason}")
+
+
+def dvo_cause(err: BaseException) -> DvoError | None:
+    """The `DvoError` that `err` is or that caused it (`raise ... from`: a library that wraps a user's mistake in
+    its own exception, as jsonargparse does when a model refuses its options), None when there is none."""
+    seen: set[int] = set()
+    found: BaseException | None = err
+    while found is not None and id(found) not in seen:
+        if isinstance(found, DvoError):
+            return found
+        seen.add(id(found))
+        found = found.__cause__
+    return None

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import socket
 import time
 import warnings
@@ -171,6 +172,7 @@ def open_study(search: Search, storage: str, heartbeat: int) -> optuna.Study:
     """
     shown = shown_storage(storage)
     try:
+        _check_port(storage, shown)
         with _quiet_experimental():
             rdb = optuna.storages.RDBStorage(storage, heartbeat_interval=heartbeat,
                                              heartbeat_stale_trial_callback=_retry_stale)
@@ -187,12 +189,26 @@ def open_study(search: Search, storage: str, heartbeat: int) -> optuna.Study:
         raise ConfigError(f"--storage {shown}: cannot open the study database: {reason}") from err
 
 
+def _check_port(storage: str, shown: str) -> None:
+    """Refuse a URL whose port sqlalchemy cannot read (a broken IPv6 host's included): its ValueError, whose text
+    may hold a part of the password, becomes a ConfigError that names the URL as `shown`."""
+    try:
+        sqlalchemy.engine.make_url(storage)
+    except ValueError:  # not its ArgumentError, which open_study words
+        raise ConfigError(f"--storage {shown}: not a database URL: its port is not a number (the host and port "
+                          "are HOST:PORT, an IPv6 host in brackets: [::1]:5432)") from None
+
+
+# The password of a URL that sqlalchemy cannot read: `scheme://user:PASSWORD@`, up to the last @ before the path.
+_PASSWORD = re.compile(r"(://[^:/@]*:)[^/]*@")
+
+
 def shown_storage(storage: str) -> str:
-    """The URL without its password, for messages."""
+    """The URL without its password, for messages (`***` in its place), even when it is not a valid URL."""
     try:
         return sqlalchemy.engine.make_url(storage).render_as_string(hide_password=True)
-    except sqlalchemy.exc.ArgumentError:
-        return storage
+    except (sqlalchemy.exc.ArgumentError, ValueError):  # ValueError: a port that is not a number
+        return _PASSWORD.sub(r"\1***@", storage)
 
 
 @contextmanager

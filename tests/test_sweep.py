@@ -197,14 +197,19 @@ def test_failed_and_surplus_trials_do_not_count(tmp_path) -> None:
     ("mysql://dvo:secret@db/dvo", r"--storage mysql://dvo:\*\*\*@db/dvo: its database driver MySQLdb is not installed"),
     ("sqlite:////no/such/folder/study.db", r"--storage sqlite:////no/such/folder/study\.db: cannot open the study "
                                            r"database: unable to open database file"),
+    ("postgresql://u:secret@host:notaport/db", r"--storage postgresql://u:\*\*\*@host:notaport/db: not a database "
+                                               r"URL: its port is not a number"),
+    ("postgresql://u:sec@ret:pw@[::1/db", r"--storage postgresql://u:\*\*\*@\[::1/db: not a database URL: its port"),
 ])
 def test_a_bad_storage_is_a_one_line_error(storage, message, tmp_path, capsys) -> None:
+    """One line, the password masked (also in a URL that does not parse: sqlalchemy's own message holds it)."""
     search = _file(tmp_path, "name: s\nconfigs: [conf/demo.yaml]\nspace:\n"
                              "  model.init_args.lr: {type: float, low: 1.0e-5, high: 1.0e-3, log: true}\n")
     code, err = _dvo(["tune", str(search), "--trials", "1", "--storage", storage,
                       "--runs-dir", str(tmp_path / "runs")], capsys)
     assert code == 2 and len(err.splitlines()) == 1
     assert re.search(f"^dvo tune: error: {message}", err), err
+    assert "secret" not in err and "ret:pw" not in err
 
 
 def test_list_values_name_runs_without_brackets_or_spaces(tmp_path) -> None:

@@ -123,10 +123,10 @@ def test_nan_loss_stops_with_the_step_and_keeps_the_last_good_checkpoint(tiny_fi
 
 
 def test_wrong_option_gets_a_clear_message(tiny_fit_args, capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        main(["fit", *tiny_fit_args, "--model.init_args.network.init_args.widht", "1"])
-    assert exit_info.value.code != 0
-    assert "widht" in capsys.readouterr().err
+    """The short usage line and the option on one line, not jsonargparse's page of usage."""
+    assert main(["fit", *tiny_fit_args, "--model.init_args.network.init_args.widht", "1"]) == 2
+    usage, error = capsys.readouterr().err.strip().splitlines()
+    assert usage.startswith("usage: dvo fit [--config FILE]") and "widht" in error
 
 
 def test_print_config_shows_the_resolved_preset(tiny_fit_args, capsys):
@@ -157,9 +157,7 @@ def test_test_subcommand_writes_test_metrics_and_the_trajectories_they_score(tin
 
 @pytest.mark.parametrize(("key", "value"), [("batch_size", "0"), ("batch_size", "-1"), ("num_workers", "-1")])
 def test_loader_options_out_of_range_fail_before_anything_is_written(tiny_fit_args, key, value, capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        main(["fit", *tiny_fit_args, "--name", "bad", f"--data.init_args.{key}", value])
-    assert exit_info.value.code == 2
+    assert main(["fit", *tiny_fit_args, "--name", "bad", f"--data.init_args.{key}", value]) == 2
     err = capsys.readouterr().err
     assert f'Parser key "{key}"' in err and f"{value} does not conform" in err
     assert not (_runs(tiny_fit_args) / "bad").exists()

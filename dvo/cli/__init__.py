@@ -13,7 +13,9 @@ starts `dvo fit` runs (`sweep`, `tune`, `demo`) sets `FIT_ARGUMENTS = True`: the
 `--` go to every run's `dvo fit` as `args.fit_args` (`dvo sweep FILE -- --trainer.max_steps 50`); other
 commands take nothing after `--`. A `DvoError` is the one error boundary: `dvo CMD: error: ...` and exit
 status 2 (a `UsageError` also prints the command's usage line; a `RunInUseError`, a run another process holds, 75);
-so is a write that a library made on a full or read-only disk (`dvo.atomic.write_error`).
+so is a `DvoError` that a library wrapped in its own exception (jsonargparse, when a model refuses its options),
+and a write that a library made on a full or read-only disk (`dvo.atomic.write_error`). Nothing a user can get
+wrong ends in a traceback; one that is left is a bug of dvo.
 
 A closed standard output (`dvo evaluate ... | head -1`) is not an error of the command: once a write meets
 the closed pipe, stdout is pointed at `os.devnull` (the recipe of the Python docs' note on SIGPIPE) and the
@@ -33,7 +35,7 @@ from types import ModuleType
 from typing import Any, TextIO
 
 from dvo.atomic import write_error
-from dvo.errors import DvoError, UsageError
+from dvo.errors import DvoError, UsageError, dvo_cause
 
 # PyTorch's CPU tensors of 2 MiB and more on transparent huge pages, unless the environment says otherwise: read
 # once when torch starts, so set before any command imports it (and inherited by the runs a sweep launches).
@@ -158,14 +160,17 @@ def _run(argv: list[str]) -> int:
         return _command(name, rest)
     except DvoError as err:
         return _error(name, err)
-    except Exception as err:  # a write a library made (Lightning's logs, a lock file) on a full or read-only disk
-        if (error := write_error(err)) is None:
+    except Exception as err:  # a mistake a library wrapped (jsonargparse building the model), or a write it made
+        if (error := dvo_cause(err) or write_error(err)) is None:  # (Lightning's logs) on a full or read-only disk
             raise
         return _error(name, error)
 
 
 def _error(name: str, err: DvoError) -> int:
-    """`dvo CMD: error: ...` on stderr; returns the error's exit status."""
+    """`dvo CMD: error: ...` on stderr, after the short usage line of a Lightning subcommand's options that do
+    not parse (`UsageError`); returns the error's exit status."""
+    if isinstance(err, UsageError) and name in LIGHTNING_COMMANDS:
+        print(f"usage: dvo {name} [--config FILE] [--KEY VALUE ...]  (dvo {name} --help lists them)", file=sys.stderr)
     print(f"dvo {name}: error: {err}", file=sys.stderr)
     return err.status
 

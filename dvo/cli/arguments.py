@@ -52,6 +52,24 @@ def fraction(text: str) -> float:
     return value
 
 
+def device(text: str) -> str:
+    """A torch device this machine has (`cpu`, `cuda`, `cuda:1`); ConfigError (one line) for a name torch does
+    not know, or CUDA where there is none."""
+    import torch  # only for the commands that run a network
+
+    try:
+        found = torch.device(text)
+    except RuntimeError:
+        raise ConfigError(f"--device {text!r}: not a torch device (cpu, cuda, cuda:1, mps)") from None
+    if found.type == "cuda":
+        if torch.version.cuda is None:
+            raise ConfigError(f"--device {text}: this torch ({torch.__version__}) is built for the CPU only; "
+                              "use --device cpu")
+        if (found.index or 0) >= torch.cuda.device_count():  # none visible: a count of 0
+            raise ConfigError(f"--device {text}: this machine has {torch.cuda.device_count()} CUDA GPU(s)")
+    return text
+
+
 INTRINSICS = ("FX", "FY", "CX", "CY")  # `--intrinsics FX,FY,CX,CY`, pixels
 
 

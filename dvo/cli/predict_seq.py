@@ -29,7 +29,14 @@ import numpy as np
 import torch
 
 from dvo.atomic import check_folder
-from dvo.cli.arguments import add_sequence_arguments, parse_intrinsics, parse_size, positive_float, positive_int
+from dvo.cli.arguments import (
+    add_sequence_arguments,
+    device,
+    parse_intrinsics,
+    parse_size,
+    positive_float,
+    positive_int,
+)
 from dvo.data.camera import pinhole
 from dvo.data.footage import DEFAULT_FPS, FOOTAGE, FOOTAGE_FORMAT, open_footage
 from dvo.data.select import read
@@ -63,7 +70,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seq-len", type=int, help="window length T (default: the module's eval_seq_len)")
     parser.add_argument("--format", choices=FORMATS, default="auto", help="file format (auto: the dataset's)")
     parser.add_argument("--chunk", type=positive_int, default=CHUNK, help="frames read at a time")
-    parser.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
+    parser.add_argument("--device", type=device, default="cuda" if torch.cuda.is_available() else "cpu")
     parser.add_argument("--save-attention", action="store_true", help="write <seq>_attention.npz")
 
 

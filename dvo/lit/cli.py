@@ -13,31 +13,32 @@ from __future__ import annotations
 
 import io
 import os
-import re
 import sys
 import warnings
 from contextlib import ExitStack, redirect_stderr, redirect_stdout
 from pathlib import Path
 from typing import Any
 
-from jsonargparse import Namespace
+from jsonargparse import ArgumentError, Namespace
 from jsonargparse.typing import NonNegativeInt
 from lightning.pytorch import Trainer
 from lightning.pytorch.callbacks import Callback, ModelCheckpoint, ProgressBar
 from lightning.pytorch.cli import LightningArgumentParser, LightningCLI, SaveConfigCallback
 from lightning.pytorch.loggers import CSVLogger, Logger, WandbLogger
-from lightning.pytorch.utilities.exceptions import SIGTERMException
+from lightning.pytorch.utilities.exceptions import MisconfigurationException, SIGTERMException
 
 from dvo.atomic import replacing
 from dvo.checkpoint import CheckpointError
-from dvo.errors import DataError
+from dvo.errors import ConfigError, DataError, DvoError, dvo_cause
 from dvo.lit.callbacks import LastCheckpoint, ResultsCallback, StepProgressBar
 from dvo.lit.checkpoint_io import AtomicCheckpointIO
 from dvo.lit.lock import launches_run, run_lock
+from dvo.lit.options import check_config_files, check_values, usage_error
 from dvo.lit.precise_bn import PreciseBatchNorm
 from dvo.lit.presets import PARSER_MODE
 from dvo.lit.resume import DATA_CONFIG_KEY, check_start, plain
 from dvo.lit.run import RunDir, run_name
+from dvo.lit.splits import keep_needed
 
 
 def values(cfg: Namespace) -> dict[str, Any]:
@@ -82,10 +83,24 @@ class DvoCLI(LightningCLI):
                             help="fit: recompute the BatchNorm statistics of the final last.ckpt over this many "
                                  "training batches, flip-balanced (dvo.lit.precise_bn; 0: keep the running ones)")
 
+    def init_parser(self, **kwargs: Any) -> LightningArgumentParser:
+        """LightningCLI's parser (of each subcommand too), raising its errors instead of printing a page of usage."""
+        return super().init_parser(**{**kwargs, "exit_on_error": False})
+
     def parse_arguments(self, parser: LightningArgumentParser, args: Any) -> None:
-        """Parse, find the run directory, resolve `--ckpt_path last`, and check the checkpoint given before
-        LightningCLI reads its hyper-parameters (`dvo.lit.resume`)."""
-        super().parse_arguments(parser, args)
+        """Parse (the `--config` files' YAML first: `dvo.lit.options`), find the run directory, resolve
+        `--ckpt_path last`, and check the checkpoint given before LightningCLI reads its hyper-parameters
+        (`dvo.lit.resume`).
+
+        Raises:
+            UsageError: the options do not parse (one line).
+            FormatError: a `--config` file is not YAML.
+        """
+        check_config_files([str(arg) for arg in args or []])
+        try:
+            super().parse_arguments(parser, args)
+        except ArgumentError as err:
+            raise dvo_cause(err) or usage_error(err) from None
         subcommand = self.config["subcommand"]
         cfg = self.config[subcommand]
         files = [str(p) for p in (cfg.get("config") or [])]
@@ -99,6 +114,7 @@ class DvoCLI(LightningCLI):
 
     def before_instantiate_classes(self) -> None:
         cfg = self.config[self.subcommand]
+        check_values(cfg)
         if self.subcommand == "fit" and cfg.get("ckpt_path") is None and (latest := self.run.resume_checkpoint()):
             try:
                 self._check_start(latest, explicit=False)
@@ -132,6 +148,7 @@ class DvoCLI(LightningCLI):
             self.held.enter_context(run_lock(self.run.root, self.config["subcommand"]))
         trainer = self.config_init[self.subcommand]["trainer"]  # the parsed options, classes instantiated
         cfg = self.config[self.subcommand]
+        keep_needed(self.datamodule, self.config["subcommand"], bool(cfg.get("ckpt_path")))
         given = trainer.get("callbacks") or []
         callbacks = [*(given if isinstance(given, list) else [given]),
                      *self._checkpoints(cfg.save_every_n_steps, cfg.precise_bn_batches)]
@@ -214,30 +231,19 @@ def lightning_main(argv: list[str]) -> int:
     except SIGTERMException:
         print("dvo: stopped by SIGTERM; the same command resumes from the run's last.ckpt", file=sys.stderr)
         return TERMINATED_STATUS
+    except MisconfigurationException as err:  # what Lightning refuses that `check_values` does not know
+        raise ConfigError(" ".join(str(err).split())) from err
     return 0
-
-
-# jsonargparse's complaint about the class given for a subclass option (`model`, `data`), inside its list of
-# the union's subtypes that did not fit.
-_CLASS_PROBLEM = re.compile(r"- Problem with given class_path '([^']+)':\n(.*?)(?=^\s*- |\Z)", re.DOTALL | re.MULTILINE)
-
-
-def _one_line(error: str) -> str:
-    """jsonargparse's error on one line; for a subclass option, only what the given class's parser said."""
-    if found := _CLASS_PROBLEM.search(error):
-        error = f"{error.splitlines()[0]} {found.group(1)}: {found.group(2)}"
-    return " ".join(error.split())
 
 
 def options_error(argv: list[str]) -> str | None:
     """What `dvo <argv>` (a Lightning subcommand and its options) refuses in its options, on one line; None
     when they parse. Nothing runs: the options are parsed with `--print_config`, whose output is dropped."""
-    err = io.StringIO()
-    with redirect_stdout(io.StringIO()), redirect_stderr(err):
+    with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()):
         try:
             lightning_main([*argv, "--print_config"])
-        except SystemExit as stop:
-            if not stop.code:
-                return None
-    found = re.search(r"^error: (.*)", err.getvalue(), re.DOTALL | re.MULTILINE)
-    return _one_line(found.group(1) if found else err.getvalue())
+        except SystemExit:  # --print_config's exit, once the options parse
+            return None
+        except DvoError as err:
+            return str(err)
+    return None

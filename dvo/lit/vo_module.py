@@ -20,7 +20,7 @@ from torch import nn
 from dvo.checkpoint import load_network_weights
 from dvo.data.augment import Augmentation
 from dvo.datasets import PROFILES, profile
-from dvo.errors import ConfigError
+from dvo.errors import ConfigError, DataError
 from dvo.jsonfile import write_json
 from dvo.lit.memory_usage import MemoryUsage
 from dvo.lit.optim import OptimConfig
@@ -33,6 +33,9 @@ from dvo.trajectory import Trajectory, file_format, write_trajectory
 
 if TYPE_CHECKING:
     from lightning.pytorch.utilities.types import OptimizerLRSchedulerConfig
+
+    from dvo.data.sequence import SequenceReader
+    from dvo.model.standardize import PoseStats
 
 # The paper's rotation weight k of L_local and L_global per dataset (Section 4.1).
 PAPER_ROTATION_WEIGHT = {name: p.rotation_weight for name, p in PROFILES.items()}  # KITTI 100, TUM 1
@@ -50,6 +53,24 @@ def _thresholds(dataset: str, value: list[float]) -> tuple[float, float]:
 
 class NonFiniteLossError(RuntimeError):
     """The training loss became NaN or infinite; training stops before the bad update is saved."""
+
+
+def fit_statistics(stats: PoseStats, readers: list[SequenceReader], skips: list[int]) -> None:
+    """Fit the network's target statistics `stats` to the poses of the training split `readers`.
+
+    Raises:
+        DataError: no training sequence has poses, or they are too short for two relative poses (naming each).
+    """
+    posed = [r for r in readers if r.poses is not None]
+    if not posed:
+        raise DataError(f"the training split ({', '.join(r.name for r in readers)}) has no poses, and the network's "
+                        "target statistics are fitted on them: test a trained checkpoint (--ckpt_path), which holds "
+                        "its statistics, or train on sequences with ground truth")
+    try:
+        stats.fit([cast("torch.Tensor", r.poses) for r in posed], skips)
+    except ValueError as err:
+        frames = ", ".join(f"{r.name}: {len(r)} frame{'s' * (len(r) != 1)}" for r in posed)
+        raise DataError(f"{err} ({frames}); every training sequence needs at least 2 frames") from None
 
 
 class VOModule(L.LightningModule):
@@ -157,22 +178,35 @@ class VOModule(L.LightningModule):
 
     # ---------------------------------------------------------------------------------- setup
     def setup(self, stage: str) -> None:
-        """`init_from`'s weights (training only), then the target statistics of the training split.
+        """`init_from`'s weights and the target statistics of the training split (training only).
 
-        The statistics are fitted when they are not yet (a run from scratch, or an evaluation of an
-        untrained network); a checkpoint loaded afterwards (resume, `--ckpt_path`) brings its own."""
-        if stage == "fit" and self.hparams["init_from"]:
+        An evaluation (`validate`, `test`, `predict`) fits the statistics when it starts (`_fit_statistics`),
+        after Lightning has loaded the checkpoint given (`--ckpt_path`), which brings its own: a test of a trained
+        checkpoint never reads the training split. A resumed fit's checkpoint likewise replaces them."""
+        if stage != "fit":
+            return
+        if self.hparams["init_from"]:
             loaded = set(load_network_weights(self.network, self.hparams["init_from"]))
             self._initialised = {f"network.{n}" for n, _ in self.network.named_parameters() if n in loaded}
-        stats = self.network.stats
-        untrained = stage == "fit" or self.trainer.ckpt_path is None
-        if self.hparams["standardize"] and not bool(stats.fitted) and untrained:
-            datamodule = self.trainer.datamodule  # type: ignore[attr-defined]  # set by Lightning, not declared
-            readers = datamodule.sequences("train")
-            stats.fit([r.poses for r in readers if r.poses is not None], getattr(datamodule, "skips", [1]))
-        if stage == "fit" and self.trainer.is_global_zero:
+        self._fit_statistics()
+        if self.trainer.is_global_zero:
             Path(self.trainer.default_root_dir).mkdir(parents=True, exist_ok=True)
-            write_json(Path(self.trainer.default_root_dir) / "target_stats.json", stats.as_dict())
+            write_json(Path(self.trainer.default_root_dir) / "target_stats.json", self.network.stats.as_dict())
+
+    def _fit_statistics(self) -> None:
+        """Fit the target statistics to the training split unless they are (a checkpoint's, or fitted before)."""
+        if self.hparams["standardize"] and not bool(self.network.stats.fitted):
+            datamodule = self.trainer.datamodule  # type: ignore[attr-defined]  # set by Lightning, not declared
+            fit_statistics(self.network.stats, datamodule.sequences("train"), getattr(datamodule, "skips", [1]))
+
+    def on_validation_start(self) -> None:
+        self._fit_statistics()
+
+    def on_test_start(self) -> None:
+        self._fit_statistics()
+
+    def on_predict_start(self) -> None:
+        self._fit_statistics()
 
     # ----------------------------------------------------------------------------------- data
     def on_after_batch_transfer(self, batch: dict[str, Any], dataloader_idx: int) -> dict[str, Any]:
