@@ -143,8 +143,9 @@ def read_sequence(folder: str | Path, missing_gt: str = "drop", max_dt: float = 
         shown = ", ".join(f"{i} ({frames[i].name})" for i in unmatched[:_SHOWN])
         message = (f"{frame_list}: {len(unmatched)} of {len(frames)} frames have no ground truth in {gt_file.name}"
                    f" within {max_dt} s: frames {shown}{' ...' if len(unmatched) > _SHOWN else ''}")
-        if missing_gt == "error":
-            raise DataError(message)
+        if missing_gt == "error" or len(unmatched) == len(frames):
+            raise DataError(message + ("" if len(unmatched) < len(frames) else ": none is left (are the two files "
+                                       "of the same recording, both in seconds?)"))
         warnings.warn(message + "; they are dropped", stacklevel=2)
     poses = np.empty((len(frames), 4, 4))
     poses[index_frame.numpy()] = gt.poses[index_gt].numpy()
