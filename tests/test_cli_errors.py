@@ -129,3 +129,23 @@ def test_predict_seq_tum_without_a_frame_in_time_of_the_ground_truth_is_one_line
     assert main(["predict-seq", "--ckpt", str(tiny_run / "checkpoints" / "last.ckpt"), "--dataset", "tum", "--root", str(tmp_path / "tum"),
                  "--sequences", folder.name, "--out", str(tmp_path / "out"), "--device", "cpu"]) == 2
     assert re.search(r"rgb\.txt: 8 of 8 frames have no ground truth .*: none is left", _error(capsys))
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--frames", "1"], "argument --frames: a sequence needs at least 2 frames"),
+    (["--size", "-32x64"], "argument --size: '-32x64': the height and the width must be at least 1 pixel"),
+    (["--size", "0x64"], "argument --size: '0x64': the height and the width must be at least 1 pixel"),
+    (["--size", "32by64"], "argument --size: '32by64': a size is HxW, two whole numbers of pixels"),
+    (["--seed", "-1"], "argument --seed: must be an integer >= 0, got -1"),
+])
+def test_synth_options_that_cannot_make_a_dataset_say_why(args, message, tmp_path, capsys) -> None:
+    with pytest.raises(SystemExit) as stop:
+        main(["synth", "--out", str(tmp_path / "out"), *args])
+    assert stop.value.code == 2 and capsys.readouterr().err.strip().splitlines()[-1].startswith(
+        f"dvo synth: error: {message}")
+    assert not (tmp_path / "out").exists()
+
+
+def test_synth_that_would_write_one_frame_a_sequence_is_refused(tmp_path, capsys) -> None:
+    assert main(["synth", "--out", str(tmp_path / "out"), "--frames", "3", "--render-step", "3"]) == 2
+    assert _error(capsys).endswith("--frames 3 --render-step 3 writes 1 frame a sequence: it needs at least 2")

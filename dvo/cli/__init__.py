@@ -35,6 +35,7 @@ from types import ModuleType
 from typing import Any, TextIO
 
 from dvo.atomic import write_error
+from dvo.cli.arguments import dashed_values
 from dvo.errors import DvoError, UsageError, dvo_cause
 
 # PyTorch's CPU tensors of 2 MiB and more on transparent huge pages, unless the environment says otherwise: read
@@ -134,7 +135,7 @@ def _command(name: str, argv: list[str]) -> int:
     parser = parser_of(name, module)
     takes_fit = getattr(module, "FIT_ARGUMENTS", False)
     cut = argv.index(FIT_SEPARATOR) if takes_fit and FIT_SEPARATOR in argv else len(argv)
-    args = parser.parse_args(argv[:cut])
+    args = parser.parse_args(dashed_values(argv[:cut]))
     if takes_fit:
         args.fit_args = argv[cut + 1 :]
     try:

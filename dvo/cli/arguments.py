@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 from pathlib import Path
 
 from dvo.datasets import PROFILES
@@ -13,11 +14,28 @@ DATASETS = tuple(PROFILES)  # `--dataset`: the registry's names
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    """`"HxW"` -> `(H, W)`; raises ValueError on anything else (argparse turns it into a usage error)."""
+    """`"HxW"` -> `(H, W)`; an `ArgumentTypeError` saying why on anything else (argparse's usage error)."""
     parts = text.lower().split("x")
-    if len(parts) != 2 or not all(p.isdigit() and int(p) > 0 for p in parts):
-        raise ValueError(f"size must be HxW with positive integers, got {text!r}")
-    return int(parts[0]), int(parts[1])
+    if len(parts) != 2 or not all(p.lstrip("-").isdigit() for p in parts):
+        raise argparse.ArgumentTypeError(f"{text!r}: a size is HxW, two whole numbers of pixels (64x192)")
+    height, width = int(parts[0]), int(parts[1])
+    if min(height, width) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: the height and the width must be at least 1 pixel")
+    return height, width
+
+
+def dashed_values(argv: list[str]) -> list[str]:
+    """`argv` with a value that starts with a dash but is no negative number joined to its option (`--size -32x64`
+    -> `--size=-32x64`): argparse would read it as an option and say only "expected one argument"."""
+    joined: list[str] = []
+    for arg in argv:
+        previous = joined[-1] if joined else ""
+        if re.match(r"-\d", arg) and not re.fullmatch(r"-[\d.]+(e-?\d+)?", arg) and previous.startswith("--") \
+                and "=" not in previous:
+            joined[-1] = f"{previous}={arg}"
+        else:
+            joined.append(arg)
+    return joined
 
 
 def positive_int(text: str) -> int:
@@ -25,6 +43,14 @@ def positive_int(text: str) -> int:
     value = int(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return value
+
+
+def non_negative_int(text: str) -> int:
+    """An integer >= 0 (a seed)."""
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text}")
     return value
 
 

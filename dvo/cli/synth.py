@@ -17,20 +17,21 @@ from __future__ import annotations
 import argparse
 import time
 
-from dvo.cli.arguments import fraction, parse_size, positive_int
+from dvo.cli.arguments import fraction, non_negative_int, parse_size, positive_int
 from dvo.errors import ConfigError
 from dvo.render import LAYOUTS, MOTIONS, generate, generate_flow
 
 DEFAULT_PAIRS = 100
+MIN_FRAMES = 2  # a sequence's first relative pose
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="dataset root to write")
     parser.add_argument("--layout", choices=LAYOUTS, default="kitti", help="on-disk layout to mimic")
     parser.add_argument("--sequences", type=positive_int, default=3, help="number of sequences")
-    parser.add_argument("--frames", type=positive_int, default=300, help="frames per sequence")
+    parser.add_argument("--frames", type=sequence_frames, default=300, help="frames per sequence (at least 2)")
     parser.add_argument("--size", type=parse_size, default=(64, 192), help="image size HxW")
-    parser.add_argument("--seed", type=int, default=0, help="seed of everything random")
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of everything random (>= 0)")
     parser.add_argument("--motion", choices=sorted(MOTIONS), default="car",
                         help="car: street scene, 10 Hz; handheld: room, 30 Hz, abrupt jumps")
     parser.add_argument("--room-objects", type=int, default=None,
@@ -50,6 +51,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "sequences it finished, render the others")
 
 
+def sequence_frames(text: str) -> int:
+    """A number of frames a sequence can be trained and scored on: at least 2 (one relative pose)."""
+    frames = positive_int(text)
+    if frames < MIN_FRAMES:
+        raise argparse.ArgumentTypeError(f"a sequence needs at least {MIN_FRAMES} frames (one motion), got {text}")
+    return frames
+
+
 def _flow(args: argparse.Namespace) -> None:
     for option, value in (("--textureless-fraction", args.textureless_fraction), ("--resume", args.resume),
                           ("--render-step", args.render_step > 1)):
@@ -67,6 +76,9 @@ def run(args: argparse.Namespace) -> int:
     if args.flow:
         _flow(args)
         return 0
+    if -(-args.frames // args.render_step) < MIN_FRAMES:
+        raise ConfigError(f"--frames {args.frames} --render-step {args.render_step} writes "
+                          f"{-(-args.frames // args.render_step)} frame a sequence: it needs at least {MIN_FRAMES}")
     start = time.perf_counter()
     folders = generate(args.out, args.layout, args.sequences, args.frames, args.size, args.seed, args.motion,
                        args.textureless_fraction, force=args.force, room_objects=args.room_objects,
