@@ -126,8 +126,9 @@ def test_predict_seq_tum_without_a_frame_in_time_of_the_ground_truth_is_one_line
     shifted = [f"{float(f.split()[0]) + 1000:.6f} {' '.join(f.split()[1:])}" if not f.startswith("#") else f
                for f in lines]
     (folder / "groundtruth.txt").write_text("\n".join(shifted) + "\n")
-    assert main(["predict-seq", "--ckpt", str(tiny_run / "checkpoints" / "last.ckpt"), "--dataset", "tum", "--root", str(tmp_path / "tum"),
-                 "--sequences", folder.name, "--out", str(tmp_path / "out"), "--device", "cpu"]) == 2
+    assert main(["predict-seq", "--ckpt", str(tiny_run / "checkpoints" / "last.ckpt"), "--dataset", "tum",
+                 "--root", str(tmp_path / "tum"), "--sequences", folder.name, "--out", str(tmp_path / "out"),
+                 "--device", "cpu"]) == 2
     assert re.search(r"rgb\.txt: 8 of 8 frames have no ground truth .*: none is left", _error(capsys))
 
 
