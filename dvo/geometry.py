@@ -1,4 +1,4 @@
-"""SE(3) and SO(3) on batched tensors.
+"""SE(3) and SO(3) on batched tensors, through kornia's Lie groups (`kornia.geometry.liegroup`).
 
 Every function takes tensors of any leading shape `(...)`: poses are `(..., 4, 4)` homogeneous
 matrices, rotations `(..., 3, 3)`, pose vectors `(..., 6)`. Names follow the frame convention of
@@ -13,31 +13,30 @@ Two 6-vector parametrisations are provided (see docs/architecture.md):
 * the **twist** `xi = (rho, omega)` of the Lie algebra se(3), `T = exp(xi^)` with translation
   `V(omega) @ rho` (`se3_exp` / `se3_log`).
 
-Why not kornia's `So3` / `Se3` (0.9.2): they are as exact and take any leading shape, but slower at the
-network's sizes. Measured side by side (`python -m benchmarks geometry`, float32, one CPU thread): kornia
-takes 2.2x (so3_exp), 2.1x (se3_exp), 1.9x (so3_log) and 1.8x (se3_log) our time on the 40 motions of a
-training batch, 1.6x / 1.6x / 1.0x / 1.2x on 4,500 poses; exp agrees to float32 rounding everywhere (random
-angles, 1e-7 rad, pi - 1e-4). Inverse and composition of pose matrices through `Se3.from_matrix` (quaternions
-and back) take 17x / 60x our time at 40 poses, 9x / 20x at 4,500, for no gain in precision. kornia's log
-(through quaternions) is the more precise within about 0.1 rad of pi in float32: 3.9e-7 against our 1.9e-5 rad
-at pi - 3e-3, where arccos is ill-conditioned just outside our near-pi branch; relative motions between frames
-are far from pi. Every coefficient here switches to its
-Taylor series below `_SMALL_ANGLE`, so values and gradients stay finite at and near zero rotation (tests run
-`gradcheck` there). kornia is used for the quaternion conversions, where its implementation (Shepperd's
-method) is correct for every rotation.
+exp and log are kornia's `So3` / `Se3` (unit quaternions underneath), from and back to the matrices the callers
+hold. Their series below 0.5 rad keep values and gradients finite at and near zero rotation (the tests run
+`gradcheck` there), and the logarithm measures the angle with atan2, accurate at every angle: float32 against
+float64 on 1,000 random poses, so3_log is within 3.9e-7 rad and se3_log within 6.1e-7, where the hand-written
+Rodrigues maps this module had before (commit 999b54d) were off by 1.9e-5 and 5.4e-4 (`python -m benchmarks
+geometry`, benchmarks/results.md). A whole training step of the demo preset on its rendered data (batch,
+augmentation, forward, loss, backward, AdamW; one thread) took 0.90-1.07x the time of those maps across four runs
+of 9-15 interleaved steps on the shared 2-core machine: no difference within its noise.
+Inverse and composition stay the matrix forms `[R^T, -R^T t]` and `@`: kornia's (`Se3.from_matrix`, an `nn.Module`
+and quaternions a call, then `.matrix()`) take 18x / 62x their time on 40 poses and make a demo training step
+1.29x as long (benchmarks/bench_geometry.py; 1.14-1.37x in three runs on the rendered data), for float32 errors
+of the same size (6.2e-7 and 8.8e-7 against 3.6e-7 and 5.3e-7). kornia's `Se3` makes a translation taking no part
+in autograd an `nn.Parameter`; `_graph_for` keeps autograd off unless an input needs it, so plain tensors give
+plain results. kornia is also used for the quaternion conversions, where its implementation (Shepperd's method) is
+correct for every rotation.
 """
 
 from __future__ import annotations
 
-import math
-
 import torch
 from kornia.geometry import conversions as kconv
+from kornia.geometry.liegroup import Se3, So3
 
 from dvo.core.align import AlignMode as AlignMode  # re-exported for callers that import it from here
-
-_SMALL_ANGLE = 1e-3  # below this angle (rad) Rodrigues' coefficients use their Taylor series
-_NEAR_PI = 1e-3  # within this of pi, so3_log reads the axis from R + R^T (sin(theta) is ~0)
 
 
 def _check_last(x: torch.Tensor, shape: tuple[int, ...], name: str) -> None:
@@ -45,91 +44,66 @@ def _check_last(x: torch.Tensor, shape: tuple[int, ...], name: str) -> None:
         raise ValueError(f"{name} must have shape (..., {', '.join(map(str, shape))}), got {tuple(x.shape)}")
 
 
+def _graph_for(*inputs: torch.Tensor) -> torch.autograd.grad_mode.set_grad_enabled:
+    """Autograd on where it is on and an input requires grad: kornia's `Se3` turns a translation that takes no part
+    in autograd into an `nn.Parameter`, which would make the results of plain tensors require grad."""
+    return torch.set_grad_enabled(torch.is_grad_enabled() and any(x.requires_grad for x in inputs))
+
+
 def skew(w: torch.Tensor) -> torch.Tensor:
-    """Skew-symmetric matrix `w^` with `w^ @ v = w x v`.
+    """Skew-symmetric matrix `w^` with `w^ @ v = w x v` (kornia's `So3.hat`).
 
     Args:
         w: (..., 3).
 
     Returns:
         (..., 3, 3).
+
+    Example:
+        >>> skew(torch.tensor([1.0, 2.0, 3.0]))
+        tensor([[ 0., -3.,  2.],
+                [ 3.,  0., -1.],
+                [-2.,  1.,  0.]])
     """
     _check_last(w, (3,), "w")
-    x, y, z = w.unbind(-1)
-    o = torch.zeros_like(x)
-    return torch.stack([o, -z, y, z, o, -x, -y, x, o], dim=-1).reshape(*w.shape[:-1], 3, 3)
-
-
-def _safe_angle(w: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-    """theta = |w| and theta^2 for the exact branch (1 where the angle is small, so that no 0/0 reaches
-    the backward pass of `torch.where`), the true theta^2 for the Taylor branch, and the small mask."""
-    theta2 = (w * w).sum(-1)
-    small = theta2 < _SMALL_ANGLE**2
-    safe2 = torch.where(small, torch.ones_like(theta2), theta2)
-    return torch.sqrt(safe2), safe2, theta2, small
-
-
-def _rodrigues_coefficients(w: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """A = sin(t)/t, B = (1 - cos(t))/t^2, C = (t - sin(t))/t^3 for t = |w|, each (...)."""
-    theta, safe2, theta2, small = _safe_angle(w)
-    a = torch.where(small, 1 - theta2 / 6 + theta2**2 / 120, torch.sin(theta) / theta)
-    b = torch.where(small, 0.5 - theta2 / 24 + theta2**2 / 720, (1 - torch.cos(theta)) / safe2)
-    c = torch.where(small, 1 / 6 - theta2 / 120 + theta2**2 / 5040, (theta - torch.sin(theta)) / (safe2 * theta))
-    return a, b, c
+    return So3.hat(w)
 
 
 def so3_exp(phi: torch.Tensor) -> torch.Tensor:
-    """Rotation matrix of an axis-angle vector (Rodrigues' formula).
-
-    `R = I + A phi^ + B (phi^)^2`, A = sin(t)/t, B = (1 - cos t)/t^2, t = |phi|.
+    """Rotation matrix of an axis-angle vector: `R = exp(phi^)` (kornia's `So3.exp`).
 
     Args:
         phi: (..., 3) axis-angle, radians.
 
     Returns:
         (..., 3, 3) rotation matrices.
+
+    Example:
+        >>> so3_exp(torch.tensor([0.0, 0.0, torch.pi / 2])).round(decimals=6) + 0.0
+        tensor([[ 0., -1.,  0.],
+                [ 1.,  0.,  0.],
+                [ 0.,  0.,  1.]])
     """
     _check_last(phi, (3,), "phi")
-    a, b, _ = _rodrigues_coefficients(phi)
-    K = skew(phi)
-    eye = torch.eye(3, dtype=phi.dtype, device=phi.device).expand_as(K)
-    return eye + a[..., None, None] * K + b[..., None, None] * (K @ K)
+    return So3.exp(phi).matrix()
 
 
 def so3_log(R: torch.Tensor) -> torch.Tensor:
-    """Axis-angle vector of a rotation matrix, the inverse of `so3_exp` for angles in [0, pi].
+    """Axis-angle vector of a rotation matrix, the inverse of `so3_exp` for angles in [0, pi] (kornia's `So3.log`).
 
     Args:
         R: (..., 3, 3) rotation matrices.
 
     Returns:
         (..., 3) axis-angle, radians.
+
+    Example:
+        >>> phi = torch.tensor([[0.1, -0.2, 0.3], [0.0, 0.0, 0.0]])
+        >>> torch.allclose(so3_log(so3_exp(phi)), phi, atol=1e-6)
+        True
     """
     _check_last(R, (3, 3), "R")
-    cos = ((R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2] - 1) / 2).clamp(-1.0, 1.0)
-    vee = torch.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1)
-    # theta = atan2(sin, cos) with sin = |vee| / 2 is accurate at every angle, unlike arccos near 0 and pi.
-    sin2 = (vee * vee).sum(-1) / 4
-    tiny = sin2 < torch.finfo(R.dtype).tiny
-    sin_safe = torch.sqrt(torch.where(tiny, torch.ones_like(sin2), sin2))
-    theta = torch.atan2(torch.where(tiny, torch.zeros_like(sin2), sin_safe), cos)
-    small = theta < _SMALL_ANGLE
-    near_pi = theta > math.pi - _NEAR_PI
-    # Generic branch: phi = theta / (2 sin theta) * vee.
-    generic = vee * (theta / (2 * torch.where(small | near_pi, torch.ones_like(sin_safe), sin_safe)))[..., None]
-    # Small angles: theta / sin(theta) = 1 + theta^2 / 6, with theta^2 = 2 (1 - cos theta) + O(theta^4)
-    # taken from the trace, so no arccos (whose derivative is infinite at the identity) is involved.
-    taylor = vee * (0.5 * (1 + (1 - cos) / 3))[..., None]
-    # Near pi: R + R^T = 2 cos(t) I + 2 (1 - cos t) a a^T, read the axis from the largest diagonal entry.
-    S = (R + R.transpose(-1, -2)) / 2 - cos[..., None, None] * torch.eye(3, dtype=R.dtype, device=R.device)
-    diag = torch.diagonal(S, dim1=-2, dim2=-1)
-    k = diag.argmax(-1, keepdim=True)
-    col = torch.gather(S, -1, k[..., None, :].expand(*S.shape[:-1], 1)).squeeze(-1)
-    axis = col / col.norm(dim=-1, keepdim=True).clamp_min(1e-12)
-    axis = axis * torch.where((axis * vee).sum(-1, keepdim=True) < 0, -1.0, 1.0).to(R.dtype)
-    pi_branch = axis * theta[..., None]
-    out = torch.where(small[..., None], taylor, generic)
-    return torch.where(near_pi[..., None], pi_branch, out)
+    return So3.from_matrix(R).log()
 
 
 def make_pose(R: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
@@ -141,6 +115,13 @@ def make_pose(R: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
 
     Returns:
         (..., 4, 4).
+
+    Example:
+        >>> make_pose(torch.eye(3), torch.tensor([1.0, 2.0, 3.0]))
+        tensor([[1., 0., 0., 1.],
+                [0., 1., 0., 2.],
+                [0., 0., 1., 3.],
+                [0., 0., 0., 1.]])
     """
     _check_last(R, (3, 3), "R")
     _check_last(t, (3,), "t")
@@ -158,6 +139,13 @@ def pose_from_vec(v: torch.Tensor) -> torch.Tensor:
 
     Returns:
         (..., 4, 4).
+
+    Example:
+        >>> pose_from_vec(torch.tensor([1.0, 0.0, 0.0, 0.0, 0.0, torch.pi])).round(decimals=6) + 0.0
+        tensor([[-1.,  0.,  0.,  1.],
+                [ 0., -1.,  0.,  0.],
+                [ 0.,  0.,  1.,  0.],
+                [ 0.,  0.,  0.,  1.]])
     """
     _check_last(v, (6,), "v")
     return make_pose(so3_exp(v[..., 3:]), v[..., :3])
@@ -171,61 +159,74 @@ def vec_from_pose(T: torch.Tensor) -> torch.Tensor:
 
     Returns:
         (..., 6).
+
+    Example:
+        >>> v = torch.tensor([[0.5, -1.0, 2.0, 0.3, 0.2, -0.1]])
+        >>> torch.allclose(vec_from_pose(pose_from_vec(v)), v, atol=1e-6)
+        True
     """
     _check_last(T, (4, 4), "T")
     return torch.cat([T[..., :3, 3], so3_log(T[..., :3, :3])], dim=-1)
 
 
 def se3_exp(xi: torch.Tensor) -> torch.Tensor:
-    """Exponential map of se(3): `T = exp(xi^)` with `xi = (rho, omega)`.
-
-    `R = so3_exp(omega)`, `t = V rho`, `V = I + B omega^ + C (omega^)^2` (Barfoot, eq. 7.86).
+    """Exponential map of se(3): `T = exp(xi^)` with `xi = (rho, omega)`, translation `V(omega) rho`
+    (Barfoot, eq. 7.86; kornia's `Se3.exp`).
 
     Args:
         xi: (..., 6) twist (translation part first).
 
     Returns:
         (..., 4, 4).
+
+    Example:
+        >>> se3_exp(torch.tensor([1.0, 0.0, 0.0, 0.0, 0.0, torch.pi / 2])).round(decimals=4) + 0.0
+        tensor([[ 0.0000, -1.0000,  0.0000,  0.6366],
+                [ 1.0000,  0.0000,  0.0000,  0.6366],
+                [ 0.0000,  0.0000,  1.0000,  0.0000],
+                [ 0.0000,  0.0000,  0.0000,  1.0000]])
     """
     _check_last(xi, (6,), "xi")
-    rho, omega = xi[..., :3], xi[..., 3:]
-    _, b, c = _rodrigues_coefficients(omega)
-    K = skew(omega)
-    eye = torch.eye(3, dtype=xi.dtype, device=xi.device).expand_as(K)
-    V = eye + b[..., None, None] * K + c[..., None, None] * (K @ K)
-    return make_pose(so3_exp(omega), (V @ rho[..., None])[..., 0])
+    with _graph_for(xi):
+        return Se3.exp(xi).matrix()
 
 
 def se3_log(T: torch.Tensor) -> torch.Tensor:
-    """Logarithm of SE(3), the inverse of `se3_exp`.
-
-    `V^-1 = I - omega^/2 + (1/t^2)(1 - A/(2B)) (omega^)^2`.
+    """Logarithm of SE(3), the inverse of `se3_exp` (kornia's `Se3.log`).
 
     Args:
         T: (..., 4, 4).
 
     Returns:
         (..., 6) twist `(rho, omega)`.
+
+    Example:
+        >>> xi = torch.tensor([[1.0, 2.0, 3.0, 0.1, 0.2, 0.3]])
+        >>> torch.allclose(se3_log(se3_exp(xi)), xi, atol=1e-6)
+        True
     """
     _check_last(T, (4, 4), "T")
-    omega = so3_log(T[..., :3, :3])
-    _, safe2, theta2, small = _safe_angle(omega)
-    a, b, _ = _rodrigues_coefficients(omega)
-    d = torch.where(small, 1 / 12 + theta2 / 720, (1 - a / (2 * b)) / safe2)
-    K = skew(omega)
-    eye = torch.eye(3, dtype=T.dtype, device=T.device).expand_as(K)
-    V_inv = eye - K / 2 + d[..., None, None] * (K @ K)
-    return torch.cat([(V_inv @ T[..., :3, 3:4])[..., 0], omega], dim=-1)
+    with _graph_for(T):
+        return Se3.from_matrix(T).log()
 
 
 def inverse(T: torch.Tensor) -> torch.Tensor:
-    """Inverse of rigid transforms, `[R^T, -R^T t]`.
+    """Inverse of rigid transforms, `[R^T, -R^T t]` (the matrix form: kornia's `Se3.inverse`, through quaternions
+    and an `nn.Module` a call, makes a demo training step 1.29x as long; module docstring).
 
     Args:
         T: (..., 4, 4).
 
     Returns:
         (..., 4, 4).
+
+    Example:
+        >>> T = pose_from_vec(torch.tensor([1.0, 2.0, 3.0, 0.0, 0.0, torch.pi / 2]))
+        >>> inverse(T).round(decimals=6) + 0.0
+        tensor([[ 0.,  1.,  0., -2.],
+                [-1.,  0.,  0.,  1.],
+                [ 0.,  0.,  1., -3.],
+                [ 0.,  0.,  0.,  1.]])
     """
     _check_last(T, (4, 4), "T")
     R_t = T[..., :3, :3].transpose(-1, -2)
@@ -233,7 +234,7 @@ def inverse(T: torch.Tensor) -> torch.Tensor:
 
 
 def compose(T_a_b: torch.Tensor, T_b_c: torch.Tensor) -> torch.Tensor:
-    """`T_a_c = T_a_b @ T_b_c`, broadcasting leading dimensions.
+    """`T_a_c = T_a_b @ T_b_c`, broadcasting leading dimensions (the matrix product, for the reason of `inverse`).
 
     Args:
         T_a_b: (..., 4, 4).
@@ -241,6 +242,12 @@ def compose(T_a_b: torch.Tensor, T_b_c: torch.Tensor) -> torch.Tensor:
 
     Returns:
         (..., 4, 4).
+
+    Example:
+        >>> T_a_b = pose_from_vec(torch.tensor([1.0, 0.0, 0.0, 0.0, 0.0, torch.pi / 2]))
+        >>> T_b_c = pose_from_vec(torch.tensor([1.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
+        >>> compose(T_a_b, T_b_c)[:3, 3].round(decimals=6) + 0.0
+        tensor([1., 1., 0.])
     """
     _check_last(T_a_b, (4, 4), "T_a_b")
     _check_last(T_b_c, (4, 4), "T_b_c")
@@ -255,16 +262,22 @@ def relative_poses(T_w_c: torch.Tensor) -> torch.Tensor:
 
     Returns:
         (..., N-1, 4, 4).
+
+    Example:
+        >>> T_w_c = pose_from_vec(torch.tensor([[0.0, 0, 0, 0, 0, 0], [1, 0, 0, 0, 0, 0], [3, 0, 0, 0, 0, 0]]))
+        >>> relative_poses(T_w_c)[:, :3, 3]
+        tensor([[1., 0., 0.],
+                [2., 0., 0.]])
     """
     _check_last(T_w_c, (4, 4), "T_w_c")
-    return inverse(T_w_c[..., :-1, :, :]) @ T_w_c[..., 1:, :, :]
+    return compose(inverse(T_w_c[..., :-1, :, :]), T_w_c[..., 1:, :, :])
 
 
 def integrate(T_rel: torch.Tensor, origin: torch.Tensor | None = None) -> torch.Tensor:
     """Absolute poses from consecutive motions: `T_w_0 = origin`, `T_w_{i+1} = T_w_i @ T_{i,i+1}`.
 
     The inverse of `relative_poses`. A parallel prefix product (Hillis-Steele): log2(N) batched
-    matrix products instead of N sequential ones.
+    compositions instead of N sequential ones.
 
     Args:
         T_rel: (..., N-1, 4, 4).
@@ -272,6 +285,11 @@ def integrate(T_rel: torch.Tensor, origin: torch.Tensor | None = None) -> torch.
 
     Returns:
         (..., N, 4, 4).
+
+    Example:
+        >>> step = pose_from_vec(torch.tensor([1.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
+        >>> integrate(step.expand(3, 4, 4))[:, 0, 3]
+        tensor([0., 1., 2., 3.])
     """
     _check_last(T_rel, (4, 4), "T_rel")
     if origin is None:
@@ -282,10 +300,10 @@ def integrate(T_rel: torch.Tensor, origin: torch.Tensor | None = None) -> torch.
     while step < n:
         # prefix[i] <- prefix[i - step] @ prefix[i] for i >= step.
         head = prefix[..., :step, :, :]
-        tail = prefix[..., : n - step, :, :] @ prefix[..., step:, :, :]
+        tail = compose(prefix[..., : n - step, :, :], prefix[..., step:, :, :])
         prefix = torch.cat([head, tail], dim=-3)
         step *= 2
-    return torch.cat([origin[..., None, :, :], origin[..., None, :, :] @ prefix], dim=-3)
+    return torch.cat([origin[..., None, :, :], compose(origin[..., None, :, :], prefix)], dim=-3)
 
 
 def rotmat_to_quat(R: torch.Tensor, order: str = "xyzw") -> torch.Tensor:
@@ -297,6 +315,10 @@ def rotmat_to_quat(R: torch.Tensor, order: str = "xyzw") -> torch.Tensor:
 
     Returns:
         (..., 4).
+
+    Example:
+        >>> rotmat_to_quat(torch.eye(3))
+        tensor([0., 0., 0., 1.])
     """
     _check_last(R, (3, 3), "R")
     q = kconv.rotation_matrix_to_quaternion(R.reshape(-1, 3, 3).contiguous()).reshape(*R.shape[:-2], 4)
@@ -339,6 +361,12 @@ def euler_to_rotmat(angles: torch.Tensor, axes: str = "xyz") -> torch.Tensor:
 
     Returns:
         (..., 3, 3).
+
+    Example:
+        >>> euler_to_rotmat(torch.tensor([0.0, 0.0, torch.pi / 2])).round(decimals=6) + 0.0
+        tensor([[ 0., -1.,  0.],
+                [ 1.,  0.,  0.],
+                [ 0.,  0.,  1.]])
     """
     _check_last(angles, (3,), "angles")
     if len(axes) != 3 or set(axes) - set("xyz"):
@@ -358,6 +386,10 @@ def rotmat_to_euler(R: torch.Tensor, axes: str = "xyz") -> torch.Tensor:
 
     Returns:
         (..., 3) radians.
+
+    Example:
+        >>> rotmat_to_euler(euler_to_rotmat(torch.tensor([0.1, -0.2, 0.3])))
+        tensor([ 0.1000, -0.2000,  0.3000])
     """
     _check_last(R, (3, 3), "R")
     if sorted(axes) != ["x", "y", "z"]:

@@ -1,6 +1,7 @@
 """SE(3)/SO(3): round trips, references from scipy, gradients at and near zero rotation; the numpy
 operations of the evaluation (`dvo.core.poses`) against scipy and the torch ones."""
 
+import doctest
 import math
 
 import numpy as np
@@ -152,3 +153,19 @@ def test_numpy_rotation_vector_equals_so3_log(max_angle):
     for rotations in (G.so3_exp(random_phi(200, max_angle)), G.so3_exp(axes * (math.pi - 1e-4))):
         np.testing.assert_allclose(P.rotation_vector(rotations.numpy()), G.so3_log(rotations).numpy(),
                                    atol=1e-9, rtol=0)
+
+
+def test_docstring_examples():
+    """The examples in dvo.geometry's docstrings run and print what they show."""
+    result = doctest.testmod(G)
+    assert result.attempted >= 15 and result.failed == 0
+
+
+def test_plain_inputs_give_plain_results():
+    """kornia's Se3 makes a plain translation a parameter; no result of a tensor without grad requires grad."""
+    T = random_poses(4).float()
+    xi = G.se3_log(T)
+    for out in (G.se3_exp(xi), xi, G.inverse(T), G.compose(T, T), G.relative_poses(T), G.integrate(T)):
+        assert not out.requires_grad
+    v = torch.zeros(2, 6, requires_grad=True)
+    assert G.inverse(G.pose_from_vec(v)).requires_grad and G.compose(T[:2], G.pose_from_vec(v)).requires_grad
