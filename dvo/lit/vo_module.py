@@ -86,7 +86,8 @@ class VOModule(L.LightningModule):
             network's standardised outputs) or "standardized" (errors in units of the training split's
             spread, three terms; `dvo.model.losses`).
         loss_weights: weights {local, global, implied} of the standardised loss's terms (default 1 each).
-        penalty: "mse" or "huber", the standardised loss's penalty.
+        penalty: "mse" or "huber", the standardised loss's penalty; a research switch set by nothing (docs/model.md,
+            "Research switches").
         standardize: fit the network's target statistics to the training split when a run starts from
             scratch (False keeps them as they are: the identity, or those of `init_from`).
         rotation_weight: k per dataset name (`batch["dataset"]`) of the paper's loss; paper: KITTI 100, TUM 1.

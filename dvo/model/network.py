@@ -115,6 +115,9 @@ class AdaptiveMemoryVO(nn.Module):
         input_norm: "mean" (FlowNetS's) | "local", how the encoder normalises the frames, see
             `dvo.model.encoder.InputNorm`.
 
+    Research switches, set only by the evidence study (docs/model.md, "Research switches"): `head_grid`,
+    `attention_temperature`, `learn_temperature`, `attention_similarity`.
+
     The heads predict standardised pose vectors; `stats` (`dvo.model.standardize.PoseStats`, buffers saved
     with the weights) turns them into metres and radians, so every output is physical.
     """

@@ -91,6 +91,8 @@ class SyntheticDataModule(VODataModule):
         render_step: render only every k-th frame of each sequence's `frames` (training and test sets): the
             frames `frame_step: k` reads from the full footage, the same rooms and paths, at 1/k of the
             rendering time; read them with `frame_step: 1` (`train_phases` has no other phases to take).
+        Research switches (docs/model.md, "Research switches"): `test_count`, `test_frames`, `test_seed`,
+            `test_textureless_fraction`, `render_step`.
         **kwargs: `VODataModule`'s windows and cache (not the splits: the sequences give them); `image_size`
             [H, W] rendered (and served), default [64, 192].
     """
