@@ -37,6 +37,7 @@ from typing import Any, TextIO
 from dvo.atomic import write_error
 from dvo.cli.arguments import dashed_values
 from dvo.errors import DvoError, UsageError, dvo_cause
+from dvo.quiet import quiet
 
 # PyTorch's CPU tensors of 2 MiB and more on transparent huge pages, unless the environment says otherwise: read
 # once when torch starts, so set before any command imports it (and inherited by the runs a sweep launches).
@@ -178,7 +179,7 @@ def _error(name: str, err: DvoError) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run one `dvo` subcommand; returns the exit status (`CLOSED_STDOUT_STATUS` after a closed stdout)."""
-    with _guarded_stdout() as stdout:
+    with _guarded_stdout() as stdout, quiet():
         status = _run(list(sys.argv[1:] if argv is None else argv))
     return CLOSED_STDOUT_STATUS if stdout.closed and status == 0 else status
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 import io
 import os
 import sys
-import warnings
 from contextlib import ExitStack, redirect_stderr, redirect_stdout
 from pathlib import Path
 from typing import Any
@@ -39,6 +38,7 @@ from dvo.lit.presets import PARSER_MODE
 from dvo.lit.resume import DATA_CONFIG_KEY, check_start, plain
 from dvo.lit.run import RunDir, run_name
 from dvo.lit.splits import keep_needed
+from dvo.quiet import quiet
 
 
 def values(cfg: Namespace) -> dict[str, Any]:
@@ -212,10 +212,7 @@ TERMINATED_STATUS = 128 + 15
 def lightning_main(argv: list[str]) -> int:
     """Entry point of the Lightning subcommands; `argv` starts with the subcommand."""
     try:
-        with ExitStack() as held, warnings.catch_warnings():  # Lightning's notes on dvo's choices, this call only
-            warnings.filterwarnings("ignore", message="LightningCLI's args parameter is intended")
-            warnings.filterwarnings("ignore", message="You have overridden `on_after_batch_transfer`")
-            warnings.filterwarnings("ignore", message=r"`isinstance\(treespec, LeafSpec\)` is deprecated")
+        with ExitStack() as held, quiet():  # Lightning's notes on dvo's choices, this call only
             DvoCLI(
                 model_class=None,
                 datamodule_class=None,
