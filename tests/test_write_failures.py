@@ -76,3 +76,15 @@ def test_data_prepare_on_a_small_disk(small_disk: Path, tmp_path: Path, capsys) 
     cache = f"{small_disk}/cache/kitti-00-256x256-.*\\.npy"
     assert re.search(f"cannot write {cache}: no space left on device", _one_line(capsys))
     assert list((small_disk / "cache").iterdir()) == []
+
+
+def test_a_fit_that_fails_on_a_write_states_it_in_results_json_in_the_same_words(tmp_path: Path) -> None:
+    """results.json's `reason` of a failed fit is the line `dvo fit` prints (`dvo.atomic.write_error`)."""
+    import errno
+
+    from dvo.atomic import write_error
+    from dvo.lit.callbacks import _reason
+
+    failed = OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "last.ckpt"))
+    assert _reason(failed) == str(write_error(failed))
+    assert _reason(failed).startswith(f"cannot write {tmp_path}/last.ckpt: no space left on device (")

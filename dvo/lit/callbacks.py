@@ -26,6 +26,8 @@ from lightning.pytorch.loggers import WandbLogger
 from lightning.pytorch.trainer.states import TrainerFn
 from lightning.pytorch.utilities.exceptions import SIGTERMException
 
+from dvo.atomic import write_error
+from dvo.errors import dvo_cause
 from dvo.jsonfile import write_json
 from dvo.lit.sequence_metrics import SequenceMetrics
 from dvo.model.network import AdaptiveMemoryVO, Mode
@@ -138,6 +140,14 @@ ACCURACY_KEYS = ("val/speed_corr", "val/yaw_corr")
 ACCURACY_TARGET = 0.9
 
 
+def _reason(exception: BaseException) -> str:
+    """Why a fit stopped, in results.json: the line `dvo` prints for a user's mistake or a failed write (`cannot
+    write PATH: no space left on device (N MiB free)`), else the exception's type and message."""
+    if (error := dvo_cause(exception) or write_error(exception)) is not None:
+        return str(error)
+    return f"{type(exception).__name__}: {exception}".rstrip(": ")
+
+
 class ResultsCallback(L.Callback):
     """Writes `results.json` in the run directory: `fit` (status, step, last validation values,
     `time_to_accuracy`) and `test` (the test values). Sweeps and `dvo tune` read it to know which runs are
@@ -184,7 +194,7 @@ class ResultsCallback(L.Callback):
         def values(previous: dict[str, Any]) -> dict[str, Any]:
             return {**previous, "status": "stopped" if stopped else "failed", "global_step": trainer.global_step,
                     "val": _split_metrics(trainer, "val/") or previous.get("val", {}),
-                    "reason": f"{type(exception).__name__}: {exception}".rstrip(": ")}
+                    "reason": _reason(exception)}
 
         self._update(trainer, "fit", values)
 
