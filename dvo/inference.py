@@ -34,6 +34,8 @@ from dvo.data.camera import Camera
 from dvo.data.footage import FOOTAGE_FORMAT, FOOTAGE_PLANE
 from dvo.data.sequence import FrameSource, Sequence, SequenceReader
 from dvo.errors import ConfigError, DataError
+from dvo.export.predict import ProgramStream
+from dvo.export.runtime import ExportedProgram
 from dvo.jsonfile import write_json
 from dvo.lit.vo_module import VOModule
 from dvo.model.streaming import StreamingVO
@@ -241,12 +243,13 @@ class Prediction:
                 "rss_mb": {str(k): v for k, v in self.rss_mb.items()}}
 
 
-def predict_reader(module: VOModule, reader: FrameSource, seq_len: int | None = None, chunk: int = CHUNK,
-                   attention: bool = False, progress: Progress | None = None) -> Prediction:
+def predict_reader(module: VOModule | ExportedProgram, reader: FrameSource, seq_len: int | None = None,
+                   chunk: int = CHUNK, attention: bool = False, progress: Progress | None = None) -> Prediction:
     """Stream a whole sequence through the network, `chunk` frames at a time.
 
     Args:
-        module: the trained module (its network and `eval_seq_len`).
+        module: the trained module (its network and `eval_seq_len`), or an exported program
+            (`dvo.export.predict.LoadedProgram.module`: its window, its memory thresholds).
         reader: the sequence at the size to predict at.
         seq_len: window length T (default `module.hparams.eval_seq_len`).
         chunk: frames decoded at a time.
@@ -255,9 +258,13 @@ def predict_reader(module: VOModule, reader: FrameSource, seq_len: int | None = 
     """
     n = len(reader)
     recorder = AttentionRecorder(n) if attention else None
-    stream = StreamingVO(module.network, window=seq_len or module.eval_seq_len, on_window=recorder,
-                         thresholds=module.thresholds(reader.dataset))
-    device = next(module.network.parameters()).device
+    stream: StreamingVO | ProgramStream
+    if isinstance(module, ExportedProgram):
+        stream, device = ProgramStream(module, seq_len, attention), torch.device("cpu")
+    else:
+        stream = StreamingVO(module.network, window=seq_len or module.eval_seq_len, on_window=recorder,
+                             thresholds=module.thresholds(reader.dataset))
+        device = next(module.network.parameters()).device
     task = progress.add_task(reader.name, total=n, rss="") if progress is not None else None
     poses, samples = [], {}
     start = time.perf_counter()

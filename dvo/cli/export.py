@@ -1,12 +1,14 @@
 """`dvo export`: the streaming network of a checkpoint as one deployable file.
 
     dvo export --ckpt RUN_OR_CKPT --format torch-export|onnx --out FILE [--config CONFIG] [--size HxW]
-               [--seq-len T] [--dataset NAME]
+               [--seq-len T] [--dataset NAME] [--precision fp32|bf16|int8] [--calibration-windows N]
 
 The network is rebuilt as `dvo predict-seq` rebuilds it and exported as its window step
 (`dvo.export.checkpoint`): T uint8 frames in, their T poses relative to the first out, with the target
-statistics, the memory thresholds and a `dvo.json` record inside. After writing, the file is loaded and run
-on one window of random frames against the eager network, and the largest difference is printed.
+statistics, the memory thresholds and a `dvo.json` record inside, in float32, bfloat16 (torch-export, on a CPU
+with native bfloat16) or int8 (ONNX, calibrated on N windows of the run's training split). After writing, the
+file is loaded and run on one window of random frames against the eager float32 network, and the largest
+difference is printed.
 """
 
 from __future__ import annotations
@@ -14,9 +16,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from dvo.cli.arguments import parse_size
+from dvo.cli.arguments import parse_size, positive_int
 from dvo.export.checkpoint import check_export, export_checkpoint
+from dvo.export.precision import Precision
 from dvo.export.program import ExportFormat
+from dvo.export.quantize import CALIBRATION_WINDOWS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -27,13 +31,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=parse_size, help="HxW of the frames (default: the run's training size)")
     parser.add_argument("--seq-len", type=int, help="window length T (default: the module's eval_seq_len)")
     parser.add_argument("--dataset", help="dataset whose memory thresholds apply (runs with memory_thresholds)")
+    parser.add_argument("--precision", choices=[p.value for p in Precision], default=Precision.FP32.value,
+                        help="arithmetic of the program: bf16 as torch-export, int8 as onnx")
+    parser.add_argument("--calibration-windows", type=positive_int, default=CALIBRATION_WINDOWS,
+                        help=f"int8: windows of the training split it is calibrated on ({CALIBRATION_WINDOWS})")
 
 
 def run(args: argparse.Namespace) -> int:
     path, metadata, step = export_checkpoint(args.ckpt, args.format, args.out, args.config, args.size, args.seq_len,
-                                             args.dataset)
+                                             args.dataset, args.precision, args.calibration_windows)
     H, W = metadata.image_size
-    print(f"{path}: {args.format}, {metadata.mode}, windows of {metadata.window} frames of {H}x{W}, "
-          f"max |pose - eager| on random frames {check_export(path, step):.2e}")
+    calibrated = "" if metadata.calibration is None else f" calibrated on {metadata.calibration['windows']} windows,"
+    print(f"{path}: {args.format} {metadata.precision},{calibrated} {metadata.mode}, windows of {metadata.window} "
+          f"frames of {H}x{W}, max |pose - float32 eager| on random frames {check_export(path, step):.2e}")
     return 0
 

@@ -17,6 +17,8 @@ timestamps), `<seq>.json` (frames, seconds, frames/s, resident memory every `RSS
 `--save-attention` `<seq>_attention.npz` (`dvo.attention`). A user's footage (`--dataset images`: a folder
 of frames sorted by name, or a video file; `dvo.data.footage`) needs its camera's `--intrinsics` and gets
 `trajectory.txt` (TUM format, times from `--fps`), `trajectory.json` and the top view `trajectory.png`.
+`--ckpt` may also be a program of `dvo export` (`.onnx`, `.pt2`, any precision; `dvo.export.predict`): the same
+files from the program, its window, size and camera read from its record (no `--config`, the CPU only).
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ from dvo.data.footage import DEFAULT_FPS, FOOTAGE, FOOTAGE_FORMAT, open_footage
 from dvo.data.select import read
 from dvo.data.sequence import FrameSource, SequenceReader
 from dvo.errors import ConfigError
+from dvo.export.predict import LoadedProgram, is_program, load_program
 from dvo.inference import (
     CHUNK,
     LoadedNetwork,
@@ -58,7 +61,8 @@ FRAMINGS = ("camera", "resize")  # `--framing`: to the network's camera when it 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ckpt", type=Path, required=True,
-                        help="checkpoint of `dvo fit` (last.ckpt, best.ckpt) or a weights file (`dvo weights pack`)")
+                        help="checkpoint of `dvo fit` (last.ckpt, best.ckpt), a weights file (`dvo weights pack`) or "
+                             "a program of `dvo export` (.onnx, .pt2)")
     parser.add_argument("--config", type=Path, help="run configuration (default: <run>/config.yaml)")
     add_sequence_arguments(parser, footage=True)
     parser.add_argument("--intrinsics", help=f"--dataset {FOOTAGE}: FX,FY,CX,CY of the footage's camera (pixels)")
@@ -92,7 +96,8 @@ def check_options(args: argparse.Namespace) -> None:
             raise ConfigError(f"--{option} is for --dataset {FOOTAGE}; {args.dataset} sequences carry their own")
 
 
-def readers(args: argparse.Namespace, network: LoadedNetwork, K: np.ndarray | None) -> Iterator[FrameSource]:
+def readers(args: argparse.Namespace, network: LoadedNetwork | LoadedProgram,
+            K: np.ndarray | None) -> Iterator[FrameSource]:
     """The reader of each sequence the options name (footage: of camera `K`), at the network's camera or size."""
     size, camera = network.framing(args.size, args.framing == "camera")
     if K is not None:
@@ -106,7 +111,11 @@ def run(args: argparse.Namespace) -> int:
     check_options(args)
     check_folder(args.out)
     K = pinhole(*parse_intrinsics(args.intrinsics)) if args.dataset == FOOTAGE else None
-    network = load_network(args.ckpt, args.config, args.device)
+    network: LoadedNetwork | LoadedProgram
+    if is_program(args.ckpt):
+        network = load_program(args.ckpt, args.config, args.device)
+    else:
+        network = load_network(args.ckpt, args.config, args.device or ("cuda" if torch.cuda.is_available() else "cpu"))
     with progress_bar() as progress:
         for reader in readers(args, network, K):
             prediction = predict_reader(network.module, reader, args.seq_len, args.chunk, args.save_attention,

@@ -3,25 +3,32 @@
 The network is rebuilt as `dvo predict-seq` rebuilds it (`dvo.inference.load_module`) and exported as its
 window step (`dvo.export.program`): T uint8 frames in, their T poses relative to the first out, in metres,
 with the target statistics, the memory thresholds and a `dvo.json` record (format version, image size,
-window, mode) inside. `dvo.export.run_exported` chains the windows into `dvo predict-seq`'s poses.
-`check_export` runs a written file on one window of random frames against the eager network.
+window, mode, precision, the network's camera) inside. `dvo.export.run_exported` chains the windows into
+`dvo predict-seq`'s poses. `--precision` (`dvo.export.precision`) picks float32, bfloat16 (torch.export) or int8
+(ONNX, calibrated on windows of the run's training split: `training_windows`, `dvo.export.quantize`).
+`check_export` runs a written file on one window of random frames against the eager float32 network.
 """
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import cast
 
+import lightning as L
 import numpy as np
 import torch
 
 import dvo
 from dvo.checkpoint import resolve_checkpoint
+from dvo.data.sequence import SequenceReader
 from dvo.errors import ConfigError
 from dvo.export.metadata import FORMAT_VERSION, ExportMetadata
+from dvo.export.precision import Precision, check_precision
 from dvo.export.program import ExportFormat, WindowStep, write_program
+from dvo.export.quantize import CALIBRATION_WINDOWS, CalibrationWindows, write_int8
 from dvo.export.runtime import load_exported
-from dvo.inference import load_run, trained_size
+from dvo.inference import LoadedNetwork, instantiate, load_network, trained_size
 from dvo.lit.vo_module import VOModule
 from dvo.model.network import choice
 
@@ -39,9 +46,30 @@ def export_thresholds(module: VOModule, dataset: str | None) -> tuple[float, flo
     return module.thresholds(dataset)
 
 
+def training_windows(network: LoadedNetwork, size: tuple[int, int], window: int, count: int) -> CalibrationWindows:
+    """`count` windows of `window` frames of the run's training split (its datamodule's `sequences("train")`,
+    without the frame cache), framed as `dvo predict-seq` frames them for a program of frames of `size`.
+
+    Raises:
+        ConfigError: the run configuration has no data section.
+    """
+    raw = copy.deepcopy(network.config)
+    if "data" not in raw:
+        raise ConfigError("--precision int8 calibrates on the run's training split, but its configuration has no "
+                          "data section")
+    settings = raw["data"].setdefault("init_args", {})
+    settings["cache_dir"] = None  # decode the few frames read rather than build the cache of every frame
+    data = instantiate(raw, "data", L.LightningDataModule)
+    framing_size, camera = network.framing(size)
+    readers = [SequenceReader(r.sequence, framing_size, camera=camera) for r in data.sequences("train")]
+    source = {"split": "train", "data": raw["data"]["class_path"], "root": settings.get("root")}
+    return CalibrationWindows(readers, window, count, source)
+
+
 def export_checkpoint(ckpt: str | Path, fmt: ExportFormat | str, out: str | Path, config: Path | None = None,
                       size: tuple[int, int] | None = None, seq_len: int | None = None,
-                      dataset: str | None = None) -> tuple[Path, ExportMetadata, WindowStep]:
+                      dataset: str | None = None, precision: Precision | str = Precision.FP32,
+                      calibration_windows: int = CALIBRATION_WINDOWS) -> tuple[Path, ExportMetadata, WindowStep]:
     """Export a checkpoint of `dvo fit` (or its run directory).
 
     Args:
@@ -52,31 +80,47 @@ def export_checkpoint(ckpt: str | Path, fmt: ExportFormat | str, out: str | Path
         size: (H, W) of the frames (default: the run's training size).
         seq_len: window length T (default: the module's `eval_seq_len`).
         dataset: the dataset whose memory thresholds to bake in (default: the network's own).
+        precision: "fp32", "bf16" (torch-export) or "int8" (onnx; `check_precision` refuses the others).
+        calibration_windows: windows of the training split int8 is calibrated on.
 
     Returns:
-        the file written, its metadata and the eager step it was exported from.
+        the file written, its metadata and the eager float32 step it was exported from.
     """
     fmt, out, ckpt = choice(ExportFormat, fmt, "--format"), Path(out), resolve_checkpoint(ckpt)
+    precision = choice(Precision, precision, "--precision")
+    check_precision(precision, fmt.value)
+    if calibration_windows < 1:
+        raise ConfigError(f"--calibration-windows must be at least 1, got {calibration_windows}")
     if out.suffix != fmt.suffix:
         raise ConfigError(f"--out {out}: a {fmt.value} program is written to a {fmt.suffix} file")
     if out.is_dir():
         raise ConfigError(f"--out {out} is a folder; name the file to write")
     if seq_len is not None and seq_len < 2:
         raise ConfigError(f"--seq-len must be at least 2 (a window of one pair), got {seq_len}")
-    module, raw = load_run(ckpt, config)
-    size = size or trained_size(raw)
+    network = load_network(ckpt, config)
+    module = network.module
+    size = size or trained_size(network.config)
     if size is None:
         raise ConfigError(f"{ckpt}: the run does not record its image size (data.init_args.image_size): pass --size")
+    size = cast("tuple[int, int]", tuple(size))
     step = WindowStep(module.network, export_thresholds(module, dataset))
     window = seq_len or module.eval_seq_len
-    metadata = ExportMetadata(format_version=FORMAT_VERSION, image_size=cast("tuple[int, int]", tuple(size)),
-                              window=window, stride=window - 1, mode=module.network.mode.value,
-                              thresholds=step.thresholds, source=str(ckpt), dvo_version=dvo.__version__)
-    return write_program(step, metadata, out, fmt), metadata, step
+    calibration = training_windows(network, size, window, calibration_windows) if precision is Precision.INT8 else None
+    _, camera = network.framing(size)
+    metadata = ExportMetadata(format_version=FORMAT_VERSION, image_size=size, window=window, stride=window - 1,
+                              mode=module.network.mode.value, thresholds=step.thresholds, source=str(ckpt),
+                              dvo_version=dvo.__version__, precision=precision.value,
+                              calibration=None if calibration is None else calibration.record,
+                              camera=None if camera is None else camera.to_dict())
+    if calibration is not None:
+        return write_int8(step, metadata, out, calibration), metadata, step
+    program = WindowStep(module.network, step.thresholds, torch.bfloat16) if precision is Precision.BF16 else step
+    return write_program(program, metadata, out, fmt), metadata, step
 
 
 def check_export(path: Path, step: WindowStep, seed: int = CHECK_SEED) -> float:
-    """Largest absolute difference between the file's and the eager step's poses on a window of random frames."""
+    """Largest absolute difference between the file's and the eager (float32) step's poses on a window of random
+    frames."""
     program = load_exported(path)
     frames = np.random.default_rng(seed).integers(0, 256, program.metadata.input_shape, dtype=np.uint8)
     with torch.no_grad():

@@ -8,8 +8,9 @@ Only the standard library is used, so the deployment driver (`dvo.export.runtime
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, fields
+from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
+from typing import Any
 
 from dvo.errors import DataError
 
@@ -32,6 +33,13 @@ class ExportMetadata:
         thresholds: (theta_rot rad, theta_trans m) of the memory selection baked into the program.
         source: the checkpoint file it was exported from.
         dvo_version: the package version that wrote it.
+        precision: the program's arithmetic, `fp32`, `bf16` or `int8` (`dvo.export.precision`).
+        calibration: the frames int8's activation ranges were calibrated on (split, data, sequences, windows,
+            frames, method), None for the other precisions.
+        camera: the camera of the frames it takes, `{"K": 3x3, "size": [H, W]}` (`dvo.data.camera.Camera`, the
+            network's at the exported size), None for a network trained on real frames (frames are resized).
+
+    Files written before `precision`, `calibration` and `camera` existed read as fp32 without a camera.
     """
 
     format_version: int
@@ -42,6 +50,9 @@ class ExportMetadata:
     thresholds: tuple[float, float]
     source: str
     dvo_version: str
+    precision: str = "fp32"
+    calibration: dict[str, Any] | None = None
+    camera: dict[str, Any] | None = None
 
     @property
     def input_shape(self) -> tuple[int, int, int, int]:
@@ -69,7 +80,8 @@ class ExportMetadata:
             raise DataError(f"{path}: export format version {version!r} is unknown to this dvo (it reads version "
                             f"{FORMAT_VERSION}); export the checkpoint again with this version's `dvo export`")
         names = {f.name for f in fields(cls)}
-        if missing := sorted(names - set(raw)):
+        required = {f.name for f in fields(cls) if f.default is MISSING}
+        if missing := sorted(required - set(raw)):
             raise DataError(f"{path}: the dvo export record lacks {', '.join(missing)}")
         raw["image_size"], raw["thresholds"] = tuple(raw["image_size"]), tuple(raw["thresholds"])
-        return cls(**{k: raw[k] for k in names})
+        return cls(**{k: raw[k] for k in names & set(raw)})

@@ -52,12 +52,16 @@ class WindowStep(nn.Module):
     Args:
         network: the trained network (its `PoseStats` buffers map the heads' outputs to metres).
         thresholds: (theta_rot rad, theta_trans m) of the memory selection.
+        autocast: the lower precision the network runs in (`torch.autocast` on the CPU: convolutions and
+            matrix products in it, the SE(3) maps in float32 as in mixed-precision training), None for float32.
     """
 
-    def __init__(self, network: AdaptiveMemoryVO, thresholds: tuple[float, float]) -> None:
+    def __init__(self, network: AdaptiveMemoryVO, thresholds: tuple[float, float],
+                 autocast: torch.dtype | None = None) -> None:
         super().__init__()
         self.network = network
         self.thresholds = thresholds
+        self.autocast = autocast
         self.eval()
 
     def forward(self, frames: torch.Tensor) -> torch.Tensor:
@@ -70,8 +74,9 @@ class WindowStep(nn.Module):
             (T, 4, 4) float32 P_{a,a+i}; P_{a,a} = I.
         """
         images = frames.float() / PIXEL_MAX
-        X = self.network.encoder(torch.cat([images[:-1], images[1:]], 1))  # (T-1, C, h, w), X_t = F(I_{t-1}, I_t)
-        return self.network.forward_features(X[None], thresholds=self.thresholds).abs_poses[0]
+        with torch.autocast("cpu", dtype=self.autocast or torch.bfloat16, enabled=self.autocast is not None):
+            X = self.network.encoder(torch.cat([images[:-1], images[1:]], 1))  # (T-1, C, h, w), X_t = F(I_{t-1}, I_t)
+            return self.network.forward_features(X[None], thresholds=self.thresholds).abs_poses[0].float()
 
 
 def _write_torch_export(step: WindowStep, example: torch.Tensor, metadata: ExportMetadata, path: Path) -> None:

@@ -1,0 +1,127 @@
+"""int8 programs: ONNX Runtime's static quantisation of the float32 ONNX window step, calibrated on real windows.
+
+    fp32 ONNX --(ONNX Runtime, basic graph optimisations: batch norm folded into the convolutions, constants
+    folded)--> fp32 optimised --(quantize_static: QDQ, the convolutions, int8 weights per output channel,
+    uint8 activations, MinMax ranges over the calibration windows)--> int8 ONNX
+
+The activation ranges come from `CalibrationWindows`: windows of T consecutive frames of the training split,
+spread evenly over its sequences, framed as `dvo predict-seq` frames them (the network's camera or size), so
+the ranges are those the program meets in use. Folding batch norm first lets ONNX Runtime fuse every
+quantised convolution into one integer kernel (QLinearConv); `quant_pre_process` would fold it too, but its
+symbolic shape inference fails on the exported graph. The calibration data is stated in the program's record
+(`ExportMetadata.calibration`).
+"""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dvo.atomic import replacing
+from dvo.data.sequence import FrameSource
+from dvo.errors import DataError
+from dvo.export.metadata import INPUT_NAME, METADATA_KEY, ExportMetadata
+from dvo.export.program import ExportFormat, WindowStep, write_program
+
+CALIBRATION_WINDOWS = 16  # default of `dvo export --calibration-windows`
+# Only convolutions: they are 99 % of the arithmetic (the encoder, the ConvLSTMs' gates, Refining's fusion), and
+# the graph's matrix products include the SE(3) maps and the pose composition, which int8 would break (rotations
+# 1e-2 from orthonormal, measured); the heads' linear layers, attention, gates' nonlinearities stay float32.
+QUANTIZED_OPS = ("Conv",)
+CALIBRATION_METHOD = "MinMax"
+
+
+def spread_windows(lengths: Sequence[int], window: int, count: int) -> list[tuple[int, int]]:
+    """(sequence, first frame) of `count` windows of `window` consecutive frames spread evenly over sequences of
+    `lengths` frames (all of them when there are fewer).
+
+    Raises:
+        DataError: no sequence has `window` frames.
+    """
+    starts = [(i, a) for i, n in enumerate(lengths) for a in range(n - window + 1)]
+    if not starts:
+        raise DataError(f"no calibration window: the training split has no sequence of {window} frames")
+    picked = np.unique(np.linspace(0, len(starts) - 1, min(count, len(starts))).round().astype(int))
+    return [starts[k] for k in picked]
+
+
+class CalibrationWindows:
+    """Windows of T frames of some sequences for int8 calibration, read one at a time.
+
+    Args:
+        readers: the sequences, framed as the program takes them ((3, H, W) uint8 at its size).
+        window: T.
+        count: windows wanted (`spread_windows`).
+        source: what the sequences are (`split`, `data`, `root`), for the record.
+    """
+
+    def __init__(self, readers: Sequence[FrameSource], window: int, count: int, source: dict[str, Any]) -> None:
+        self.readers, self.window = readers, window
+        self.picked = spread_windows([len(r) for r in readers], window, count)
+        self.source = source
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        """Each window, (T, 3, H, W) uint8."""
+        for i, a in self.picked:
+            yield self.readers[i].frames(range(a, a + self.window)).numpy()
+
+    @property
+    def record(self) -> dict[str, Any]:
+        """The calibration data as `ExportMetadata.calibration` states it."""
+        names = sorted({self.readers[i].name for i, _ in self.picked})
+        return {**self.source, "sequences": names, "windows": len(self.picked),
+                "frames": len(self.picked) * self.window, "method": CALIBRATION_METHOD}
+
+
+def _optimised(model: Path, out: Path) -> Path:
+    """The model after ONNX Runtime's basic (hardware-independent) graph optimisations, saved to `out`."""
+    import onnxruntime as ort
+
+    options = ort.SessionOptions()
+    options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_BASIC
+    options.optimized_model_filepath = str(out)
+    ort.InferenceSession(str(model), options, providers=["CPUExecutionProvider"])
+    return out
+
+
+def write_int8(step: WindowStep, metadata: ExportMetadata, path: str | Path, calibration: CalibrationWindows) -> Path:
+    """Export `step` as float32 ONNX, quantise it on `calibration` and write the int8 program with `metadata`
+    inside to `path`, atomically (the float32 and intermediate files live in a temporary folder beside it)."""
+    import onnx
+    from onnxruntime.quantization import (
+        CalibrationDataReader,
+        CalibrationMethod,
+        QuantFormat,
+        QuantType,
+        quantize_static,
+    )
+
+    class Reader(CalibrationDataReader):
+        def __init__(self) -> None:
+            self.windows = iter(calibration)
+
+        def get_next(self) -> dict[str, np.ndarray] | None:
+            frames = next(self.windows, None)
+            return None if frames is None else {INPUT_NAME: frames}
+
+    path = Path(path)
+    root = logging.getLogger()
+    level, root.level = root.level, max(root.level, logging.ERROR)  # onnxruntime advises quant_pre_process: see above
+    with tempfile.TemporaryDirectory(dir=path.parent, prefix=".dvo-int8-") as folder, replacing(path) as tmp:
+        fp32 = write_program(step, metadata, Path(folder) / "fp32.onnx", ExportFormat.ONNX)
+        optimised = _optimised(fp32, Path(folder) / "optimised.onnx")
+        quantize_static(optimised, tmp, Reader(), quant_format=QuantFormat.QDQ,
+                        op_types_to_quantize=list(QUANTIZED_OPS), per_channel=True,
+                        activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8,
+                        calibrate_method=CalibrationMethod.MinMax)
+        model = onnx.load(tmp)
+        del model.metadata_props[:]
+        model.metadata_props.add(key=METADATA_KEY, value=metadata.to_json())
+        onnx.save(model, tmp)
+    root.setLevel(level)
+    return path
