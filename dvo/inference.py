@@ -192,11 +192,11 @@ def trained_camera(raw: dict[str, Any]) -> Camera | None:
     if data.get("class_path") != SYNTHETIC_DATA:
         return None
     from dvo import render  # the renderer, only for rendered data
-    from dvo.data.modules.synthetic import SYNTH_IMAGE_SIZE, SyntheticDataModule
+    from dvo.data.modules.synthetic import SyntheticDataModule
 
     defaults = {name: p.default for name, p in inspect.signature(SyntheticDataModule).parameters.items()}
     settings = {**defaults, **(data.get("init_args") or {})}
-    H, W = settings["image_size"] or SYNTH_IMAGE_SIZE
+    H, W = settings.get("image_size") or SyntheticDataModule.default_image_size  # the base's option
     focal_ratio = render.MOTIONS[settings["motion"]][2]
     return Camera(render.default_intrinsics((H, W), focal_ratio), (H, W))
 
