@@ -132,6 +132,31 @@ def test_predict_seq_tum_without_a_frame_in_time_of_the_ground_truth_is_one_line
     assert re.search(r"rgb\.txt: 8 of 8 frames have no ground truth .*: none is left", _error(capsys))
 
 
+IMAGE_0 = ["--camera", "image_0"]
+PASS_THE_ROOT = r"KITTI sequence 06 is missing; .* pass the folder that holds sequences/ and poses/"
+
+
+@pytest.mark.parametrize(("where", "camera", "message"), [
+    ("dataset", [], r"06/image_2: sequence 06 has no camera folder image_2; it has image_0 \(choose one with --camera"),
+    ("dataset/sequences", IMAGE_0, rf"sequences/sequences/06: {PASS_THE_ROOT} \(.*kitti/dataset\?\)"),
+    ("", IMAGE_0, rf"kitti/sequences/06: {PASS_THE_ROOT} \(.*kitti/dataset\?\)"),
+])
+def test_predict_seq_on_a_kitti_root_one_level_off_or_a_camera_it_lacks(tiny_run, shared_data, where, camera,
+                                                                         message, tmp_path, capsys) -> None:
+    """The real sample has only image_0 (the default camera is image_2), and its root is kitti/dataset: a camera it
+    lacks names those it has, a root one level off the folder to pass."""
+    sample = shared_data / "kitti"  # read in place
+    if not (sample / "dataset" / "sequences" / "06" / "image_0").is_dir():
+        pytest.skip(f"the real KITTI sample (sequence 06, image_0) is not under {sample}")
+    root = sample / where
+    ckpt = tiny_run / "checkpoints" / "last.ckpt"
+    assert main(["predict-seq", "--ckpt", str(ckpt), "--dataset", "kitti", "--root", str(root), "--sequences", "06",
+                 *camera, "--out", str(tmp_path / "out"), "--device", "cpu"]) == 2
+    error = _error(capsys)
+    assert re.search(message, error), error
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.parametrize(("args", "message"), [
     (["--frames", "1"], "argument --frames: a sequence needs at least 2 frames"),
     (["--size", "-32x64"], "argument --size: '-32x64': the height and the width must be at least 1 pixel"),

@@ -61,6 +61,24 @@ def test_missing_image(tmp_path):
         kitti.read_sequence(tmp_path, "00")
 
 
+def test_a_root_one_level_off_names_the_folder_to_pass(tmp_path):
+    write_kitti(tmp_path / "dataset")
+    hint = r".* has no sequences/ folder: pass the folder that holds sequences/ and poses/ \(.*dataset\?\)"
+    for root in (tmp_path / "dataset" / "sequences", tmp_path):  # the sequences folder itself, and the one above
+        with pytest.raises(DataError, match=rf"KITTI sequence 00 is missing; {hint}"):
+            kitti.read_sequence(root, "00")
+        with pytest.raises(DataError, match=rf"no KITTI sequences folder; {hint}"):
+            kitti.list_sequences(root)
+
+
+def test_a_camera_the_sequence_lacks_names_those_it_has(tmp_path):
+    write_kitti(tmp_path, camera="image_0")
+    (tmp_path / "sequences" / "00" / "image_1").mkdir()
+    with pytest.raises(DataError, match=r"00/image_2: sequence 00 has no camera folder image_2; it has image_0, "
+                                        r"image_1 \(choose one with --camera"):
+        kitti.read_sequence(tmp_path, "00")
+
+
 def test_truncated_image(tmp_path):
     folder = write_kitti(tmp_path)
     frame = folder / "image_2" / "000002.png"

@@ -49,6 +49,30 @@ def test_kitti_file_with_json_and_plots(files, tmp_path, capsys):
     assert "3283" in capsys.readouterr().out
 
 
+@pytest.mark.parametrize(("align", "aligned"), [("none", "SE(3)-aligned"), ("sim3", "Sim(3)-aligned"),
+                                               ("scale", "scaled, SE(3)-aligned")])
+def test_the_file_form_names_its_sequence_and_the_plot_its_alignment(files, tmp_path, capsys, monkeypatch, align,
+                                                                      aligned):
+    """The Sequence column and the trajectory plot's title are the estimate's stem; its legend says how the
+    plotted estimate is aligned."""
+    from dvo import plots
+
+    drawn, top_view = [], plots.top_view
+
+    def recorded(gt, estimates, plane, title):
+        drawn.append((title, [*estimates]))
+        return top_view(gt, estimates, plane, title)
+
+    monkeypatch.setattr(plots, "top_view", recorded)
+    est = tmp_path / "02.txt"
+    shutil.copy(files["orb00"], est)
+    assert main(["evaluate", "--gt", str(files["gt00"]), "--est", str(est), "--format", "kitti", "--align", align,
+                 "--plots", str(tmp_path / "plots")]) == 0
+    table = capsys.readouterr().out.split("Per-frame motion")[0]
+    assert any(line.split()[:1] == ["02"] for line in table.splitlines()), table
+    assert drawn == [("02", [f"Estimate ({aligned})"])]
+
+
 def test_kitti_directory_form_reports_sequences_average_and_pooled(files, tmp_path, capsys):
     gt_dir, est_dir = tmp_path / "gt", tmp_path / "est"
     gt_dir.mkdir()

@@ -4,7 +4,8 @@
     dvo evaluate --gt-dir D1 --est-dir D2 --format kitti|tum [--sequences 03 04 ...] [...]
 
 The evaluation is `dvo.evaluation` (KITTI drift, ATE and the learning diagnostics; TUM ATE and RPE over 1 s).
-The directory form reports each sequence (files `<seq>.txt` in both folders), the plain average of the
+The single-file form names its sequence by the estimate's file name (`02` for `02.txt`) in the tables and the
+plot; the directory form reports each sequence (files `<seq>.txt` in both folders), the plain average of the
 per-sequence values and the value pooled over all segments (KITTI) or pairs (TUM).
 `--format` names a dataset of `dvo.datasets`: its file format, evaluation, default alignment and plot plane.
 The command imports neither torch nor, without `--plots`, matplotlib.
@@ -28,7 +29,6 @@ from dvo.errors import DataError, UsageError
 from dvo.evaluation import (
     AVERAGE_LABEL,
     FORMATS,
-    SINGLE,
     NumpyPairs,
     SequenceError,
     ate_alignment,
@@ -46,6 +46,13 @@ ALIGNMENT_NOTE = {
     AlignMode.SIM3: "sim3 (Umeyama's scale multiplies the estimate's translations); ATE after Sim(3) alignment",
     AlignMode.SCALE: "scale (least squares about the origin, multiplies the estimate's translations); "
     "ATE after SE(3) alignment of the scaled estimate",
+}
+# How the estimate of a trajectory plot is aligned onto the ground truth (as for its ATE: `fit_estimate`).
+PLOTTED_ALIGNMENT = {
+    AlignMode.NONE: "SE(3)-aligned",
+    AlignMode.SE3: "SE(3)-aligned",
+    AlignMode.SIM3: "Sim(3)-aligned",
+    AlignMode.SCALE: "scaled, SE(3)-aligned",
 }
 
 def _read_pair(
@@ -94,7 +101,7 @@ def _results_table(result: dict, dataset: DatasetProfile, directory: bool, delta
     def row(label: str, values: dict) -> list[str]:
         return [label, *(_number(values.get(k), 0 if k.startswith("n_") else 4) for _, k in columns)]
 
-    rows = [row(name if directory else "", values) for name, values in result["sequences"].items()]
+    rows = [row(name, values) for name, values in result["sequences"].items()]
     if directory:
         rows += [row(AVERAGE_LABEL, result["average"]), row(dataset.evaluation.pooled_label, result["pooled"])]
     return render(f"{dataset.name.upper()} evaluation", ["Sequence", *(header for header, _ in columns)], rows)
@@ -147,7 +154,8 @@ def _write_plots(
             index_gt, index_est = associate(gt.timestamps, est.timestamps, max_dt)
         scale, _, alignment = fit_estimate(name, est.positions[index_est], gt.positions[index_gt], align)
         aligned = alignment.apply_points(scale * est.positions)
-        plots.save(plots.top_view(gt.positions, {"Estimate": aligned}, dataset.plane, title=name),
+        estimate = f"Estimate ({PLOTTED_ALIGNMENT[align]})"
+        plots.save(plots.top_view(gt.positions, {estimate: aligned}, dataset.plane, title=name),
                    folder / f"{prefix}trajectory.png")
         if drift:
             plots.save_drift({name: result["sequences"][name]}, name, folder, prefix)
@@ -198,7 +206,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--sequences belongs to the directory form")
     dataset = profile(args.format)
     align = AlignMode(args.align) if args.align else dataset.evaluation.default_align
-    files = _sequence_files(args) if directory else {SINGLE: (args.gt, args.est)}
+    files = _sequence_files(args) if directory else {args.est.stem: (args.gt, args.est)}  # named as a sequence
     _check_outputs(args, [path for pair in files.values() for path in pair])
     pairs = {name: _read_pair(gt, est, dataset) for name, (gt, est) in files.items()}
     try:
@@ -220,7 +228,7 @@ def run(args: argparse.Namespace) -> int:
                 print(f"\n{_drift_table(rows, key, header)}")
     if args.json:
         out = {"format": args.format, "align": align.value, "ate_alignment": ate_alignment(align).value}
-        out |= result if directory else result["sequences"][SINGLE]
+        out |= result if directory else next(iter(result["sequences"].values()))
         write_json(args.json, out)
     if args.plots:
         _write_plots(args.plots, pairs, result, dataset, align, directory, args.max_dt)

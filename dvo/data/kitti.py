@@ -87,8 +87,13 @@ def read_sequence(root: str | Path, name: str, camera: str = "image_2") -> Seque
     root = Path(root)
     folder = root / "sequences" / name
     if not folder.is_dir():
-        raise DataError(f"{folder}: KITTI sequence {name} is missing")
+        raise DataError(f"{folder}: KITTI sequence {name} is missing{layout_hint(root)}")
     image_dir = folder / camera
+    if not image_dir.is_dir():
+        present = [c for c in CAMERAS if (folder / c).is_dir()]
+        raise DataError(f"{image_dir}: sequence {name} has no camera folder {camera}; it has "
+                        f"{', '.join(present) or 'none of ' + ', '.join(CAMERAS)} (choose one with --camera, or "
+                        "the data option camera)")
     if (folder / "times.txt").is_file():
         timestamps = read_times(folder / "times.txt")
     else:
@@ -117,9 +122,20 @@ def read_sequence(root: str | Path, name: str, camera: str = "image_2") -> Seque
     return Sequence(name, DATASET, frames, timestamps, poses, intrinsics, image_size(frames[0]))
 
 
+def layout_hint(root: Path) -> str:
+    """What to pass instead when the KITTI root `root` has no `sequences/` folder (one level off, say); empty
+    when it has one."""
+    if (root / "sequences").is_dir():
+        return ""
+    near = [root.parent] if (root.parent / "sequences").is_dir() else sorted(
+        p.parent for p in root.glob("*/sequences") if p.is_dir())
+    guess = f" ({near[0]}?)" if near else ""
+    return f"; {root} has no sequences/ folder: pass the folder that holds sequences/ and poses/{guess}"
+
+
 def list_sequences(root: str | Path) -> list[str]:
     """Names of the sequences under `root/sequences`, sorted."""
     folder = Path(root) / "sequences"
     if not folder.is_dir():
-        raise DataError(f"{folder}: no KITTI sequences folder")
+        raise DataError(f"{folder}: no KITTI sequences folder{layout_hint(Path(root))}")
     return sorted(p.name for p in folder.iterdir() if p.is_dir())
