@@ -5,7 +5,7 @@ window step (`dvo.export.program`): T uint8 frames in, their T poses relative to
 with the target statistics, the memory thresholds and a `dvo.json` record (format version, image size,
 window, mode, precision, the network's camera) inside. `dvo.export.run_exported` chains the windows into
 `dvo predict-seq`'s poses. `--precision` (`dvo.export.precision`) picks float32, bfloat16 (torch.export) or int8
-(ONNX, calibrated on windows of the run's training split: `training_windows`, `dvo.export.quantize`).
+(ONNX, calibrated on windows of the run's training split: `split_readers`, `dvo.export.quantize`).
 `check_export` runs a written file on one window of random frames against the eager float32 network.
 """
 
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import copy
 from pathlib import Path
-from typing import cast
+from typing import Any, cast
 
 import lightning as L
 import numpy as np
@@ -46,24 +46,24 @@ def export_thresholds(module: VOModule, dataset: str | None) -> tuple[float, flo
     return module.thresholds(dataset)
 
 
-def training_windows(network: LoadedNetwork, size: tuple[int, int], window: int, count: int) -> CalibrationWindows:
-    """`count` windows of `window` frames of the run's training split (its datamodule's `sequences("train")`,
-    without the frame cache), framed as `dvo predict-seq` frames them for a program of frames of `size`.
+def split_readers(network: LoadedNetwork, split: str,
+                  size: tuple[int, int] | None = None) -> tuple[list[SequenceReader], dict[str, Any]]:
+    """The sequences of a split of the run's data (its datamodule's `sequences(split)`, without the frame cache),
+    framed as `dvo predict-seq` frames them at `size` (`LoadedNetwork.framing`), and what they are (`split`,
+    `data`: the datamodule's class, `root`).
 
     Raises:
         ConfigError: the run configuration has no data section.
     """
     raw = copy.deepcopy(network.config)
     if "data" not in raw:
-        raise ConfigError("--precision int8 calibrates on the run's training split, but its configuration has no "
-                          "data section")
+        raise ConfigError(f"the run configuration has no data section: its {split} split is unknown")
     settings = raw["data"].setdefault("init_args", {})
-    settings["cache_dir"] = None  # decode the few frames read rather than build the cache of every frame
+    settings["cache_dir"] = None  # decode the frames read rather than build the cache of every frame
     data = instantiate(raw, "data", L.LightningDataModule)
     framing_size, camera = network.framing(size)
-    readers = [SequenceReader(r.sequence, framing_size, camera=camera) for r in data.sequences("train")]
-    source = {"split": "train", "data": raw["data"]["class_path"], "root": settings.get("root")}
-    return CalibrationWindows(readers, window, count, source)
+    readers = [SequenceReader(r.sequence, framing_size, camera=camera) for r in data.sequences(split)]
+    return readers, {"split": split, "data": raw["data"]["class_path"], "root": settings.get("root")}
 
 
 def export_checkpoint(ckpt: str | Path, fmt: ExportFormat | str, out: str | Path, config: Path | None = None,
@@ -105,7 +105,9 @@ def export_checkpoint(ckpt: str | Path, fmt: ExportFormat | str, out: str | Path
     size = cast("tuple[int, int]", tuple(size))
     step = WindowStep(module.network, export_thresholds(module, dataset))
     window = seq_len or module.eval_seq_len
-    calibration = training_windows(network, size, window, calibration_windows) if precision is Precision.INT8 else None
+    calibration = None
+    if precision is Precision.INT8:
+        calibration = CalibrationWindows(*split_readers(network, "train", size), window, calibration_windows)
     _, camera = network.framing(size)
     metadata = ExportMetadata(format_version=FORMAT_VERSION, image_size=size, window=window, stride=window - 1,
                               mode=module.network.mode.value, thresholds=step.thresholds, source=str(ckpt),

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import logging
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -55,15 +55,14 @@ class CalibrationWindows:
 
     Args:
         readers: the sequences, framed as the program takes them ((3, H, W) uint8 at its size).
+        source: what the sequences are (`split`, `data`, `root`), for the record.
         window: T.
         count: windows wanted (`spread_windows`).
-        source: what the sequences are (`split`, `data`, `root`), for the record.
     """
 
-    def __init__(self, readers: Sequence[FrameSource], window: int, count: int, source: dict[str, Any]) -> None:
-        self.readers, self.window = readers, window
+    def __init__(self, readers: Sequence[FrameSource], source: dict[str, Any], window: int, count: int) -> None:
+        self.readers, self.source, self.window = readers, source, window
         self.picked = spread_windows([len(r) for r in readers], window, count)
-        self.source = source
 
     def __iter__(self) -> Iterator[np.ndarray]:
         """Each window, (T, 3, H, W) uint8."""
@@ -89,9 +88,10 @@ def _optimised(model: Path, out: Path) -> Path:
     return out
 
 
-def write_int8(step: WindowStep, metadata: ExportMetadata, path: str | Path, calibration: CalibrationWindows) -> Path:
-    """Export `step` as float32 ONNX, quantise it on `calibration` and write the int8 program with `metadata`
-    inside to `path`, atomically (the float32 and intermediate files live in a temporary folder beside it)."""
+def write_int8(step: WindowStep, metadata: ExportMetadata, path: str | Path, calibration: Iterable[np.ndarray]) -> Path:
+    """Export `step` as float32 ONNX, quantise it on the (T, 3, H, W) uint8 windows of `calibration`
+    (`CalibrationWindows`) and write the int8 program with `metadata` inside to `path`, atomically (the float32
+    and intermediate files live in a temporary folder beside it)."""
     import onnx
     from onnxruntime.quantization import (
         CalibrationDataReader,
