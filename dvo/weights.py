@@ -10,7 +10,6 @@ it is a dict, list, str, number, None or tensor, so it loads with `torch.load(we
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -20,9 +19,8 @@ import torch
 
 import dvo
 from dvo.checkpoint import WEIGHTS_FORMAT, WEIGHTS_VERSION, atomic_torch_save, load_run_checkpoint, resolve_checkpoint
+from dvo.data.cache import file_sha256
 from dvo.inference import load_network, without_initial_weights
-
-HASH_BLOCK = 2**20  # bytes read at a time to hash a file
 
 
 @dataclass(frozen=True)
@@ -32,15 +30,6 @@ class PackedWeights:
     path: Path
     size: int
     sha256: str
-
-
-def sha256_of(path: Path) -> str:
-    """The hex SHA-256 of a file, read in blocks."""
-    digest = hashlib.sha256()
-    with path.open("rb") as f:
-        while block := f.read(HASH_BLOCK):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def _compact(tensor: torch.Tensor) -> torch.Tensor:
@@ -75,4 +64,4 @@ def pack_weights(ckpt: Path, out: Path, config: Path | None = None) -> PackedWei
                        "created": datetime.now(UTC).isoformat(timespec="seconds"), "source": str(ckpt)},
     }
     atomic_torch_save(weights, out)
-    return PackedWeights(out, out.stat().st_size, sha256_of(out))
+    return PackedWeights(out, out.stat().st_size, file_sha256(out))

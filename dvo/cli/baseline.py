@@ -14,8 +14,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from rich.console import Console
-
 from dvo.baseline import (
     DETECTORS,
     LOST_POLICIES,
@@ -27,6 +25,7 @@ from dvo.baseline import (
     write_result,
 )
 from dvo.cli.arguments import add_sequence_arguments, parse_size
+from dvo.console import console as command_console
 from dvo.data.select import read
 from dvo.errors import ConfigError
 
@@ -66,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     check_out(args.out, Path(args.root), args.sequences)
     config = BaselineConfig(features=args.features, detector=args.detector, lost_policy=args.lost_policy,
                             lost_fraction=args.lost_fraction, patch_size=args.patch_size, max_depth=args.max_depth)
-    console = Console()
+    console = command_console()
     console.width = max(console.width, TABLE_WIDTH)
     rows = []
     for name in args.sequences:

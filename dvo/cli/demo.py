@@ -31,6 +31,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from dvo.console import console as command_console
 from dvo.errors import ConfigError
 from dvo.inference import load_network
 from dvo.jsonfile import without_nan, write_json
@@ -108,7 +109,7 @@ def _real(args: argparse.Namespace, checkpoint: Path, console: Console) -> dict[
 def run(args: argparse.Namespace) -> int:
     _check_presets(args)
     extra = args.fit_args
-    console = Console()
+    console = command_console()
     start = time.perf_counter()
     runs = Path(args.runs_dir)
     untrained, flow, pairs, trained = (RunDir(runs / name) for name in ("demo-untrained", "demo-flow", "demo-pairs",
