@@ -4,6 +4,7 @@ import dataclasses
 import json
 import os
 
+import cv2
 import numpy as np
 import pytest
 
@@ -118,3 +119,38 @@ def test_a_cache_whose_header_is_damaged_is_a_clear_error_on_read(tmp_path):
     data.write_bytes(b"\x00" * 16 + data.read_bytes()[16:])
     with pytest.raises(DataError, match=rf"^{data}: frame cache cannot be read \(.*\); `dvo data prepare` rebuilds"):
         SequenceReader(sequence, SIZE, data).frame(0)
+
+
+def _blacken(data) -> None:
+    """Zero every frame of the cache `data`, keeping its header and size (as a zeroed copy would)."""
+    frames = np.load(data, mmap_mode="r+")
+    frames[:] = 0
+    frames.flush()
+
+
+def test_an_all_black_cache_of_the_right_size_is_rebuilt_and_the_reason_named(tmp_path, capsys):
+    write_kitti(tmp_path / "kitti")
+    sequence = kitti.read_sequence(tmp_path / "kitti", "00")
+    cache = FrameCache(tmp_path / "cache")
+    data = cache.get(sequence, SIZE)
+    good = data.read_bytes()
+    _blacken(data)
+    assert len(data.read_bytes()) == len(good)
+    assert cache.problem(sequence, SIZE) == (f"{data} holds frames of one value (frames 0, 2, 3, 5: every pixel 0) "
+                                             "where its source frames vary (zeroed or overwritten)")
+    assert cache.lookup(sequence, SIZE) is None  # never served to a reader
+    assert cache.get(sequence, SIZE) == data and data.read_bytes() == good
+    _blacken(data)
+    line = _prepare(tmp_path, capsys)  # prepare's checksum finds it first
+    assert "built in" in line and f"{data} differs from its manifest's SHA-256 (damaged)" in line
+    assert data.read_bytes() == good
+
+
+def test_a_cache_of_black_source_frames_is_used(tmp_path):
+    folder = write_kitti(tmp_path)
+    for frame in (folder / "image_2").iterdir():
+        cv2.imwrite(str(frame), np.zeros((16, 24, 3), np.uint8))
+    sequence = kitti.read_sequence(tmp_path, "00")
+    cache = FrameCache(tmp_path / "cache")
+    data = cache.get(sequence, SIZE)
+    assert cache.lookup(sequence, SIZE) == data

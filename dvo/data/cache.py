@@ -7,10 +7,13 @@ temporary file renamed over it (the data file name carries the key's hash), and 
 same way last, so an interrupted prepare never leaves a cache that looks valid.
 
 The manifest also records the data file's size and SHA-256. The size is checked every time a cache is
-looked up (one `stat`), so a truncated or overwritten data file is rebuilt instead of failing on read;
-the checksum, which reads the whole file (seconds for a KITTI sequence at full size), only by `dvo data
+looked up (one `stat`), so a truncated or overwritten data file is rebuilt instead of failing on read, and so
+is a data file whose content is plainly not frames: a few frames of it (`SAMPLED_FRAMES`, evenly spread) each of
+one value (all black: zeroed) where the same source frames are not (`_not_frames`; the source is decoded only
+then). The checksum, which reads the whole file (seconds for a KITTI sequence at full size), only by `dvo data
 prepare` (`problem(..., checksum=True)`), which rebuilds a scrambled cache and says why. Training does
-not pay for it: opening a cache stays one `stat` and a memory map (`benchmarks/bench_data.py`).
+not pay for it: opening a cache stays one `stat`, a memory map and the sampled frames
+(`benchmarks/bench_data.py`).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ DEFAULT_CACHE_DIR = "data/cache"  # the frame cache of the DataModules and `dvo 
 MANIFEST_VERSION = 2
 _HASH_CHARS = 16
 _CHUNK = 1 << 20
+SAMPLED_FRAMES = 4  # frames of a cache checked for content at every look-up (`_not_frames`)
 
 
 def cache_key(sequence: Sequence, size: tuple[int, int]) -> dict:
@@ -51,6 +55,27 @@ def file_sha256(path: Path) -> str:
         while chunk := f.read(_CHUNK):
             digest.update(chunk)
     return digest.hexdigest()
+
+
+def _not_frames(sequence: Sequence, size: tuple[int, int], data: Path) -> str | None:
+    """Why the data file `data` plainly does not hold the sequence's frames, judged on `SAMPLED_FRAMES` of them
+    evenly spread: each is one value (all black: zeroed, or never written) where the same frames decoded from the
+    source are not. None when they are not constant, when the source's are constant too, or when numpy cannot
+    read the file as the cache it should be (`SequenceReader` names that)."""
+    try:
+        frames = np.load(data, mmap_mode="r")
+    except (OSError, ValueError):
+        return None
+    if frames.shape != (len(sequence), *size, 3) or not len(sequence):
+        return None
+    indices = sorted({round(i * (len(sequence) - 1) / (SAMPLED_FRAMES - 1)) for i in range(SAMPLED_FRAMES)})
+    if any(frames[i].min() != frames[i].max() for i in indices):
+        return None
+    if all(np.ptp(decode_frame(sequence, i, size)) == 0 for i in indices):
+        return None
+    values = sorted({int(frames[i].flat[0]) for i in indices})
+    return (f"{data} holds frames of one value (frames {', '.join(map(str, indices))}: every pixel "
+            f"{' or '.join(map(str, values))}) where its source frames vary (zeroed or overwritten)")
 
 
 class FrameCache:
@@ -84,15 +109,16 @@ class FrameCache:
             return data, f"{data} is {found} bytes, its manifest says {stored.get('bytes')} (truncated or overwritten)"
         if checksum and file_sha256(data) != stored.get("sha256"):
             return data, f"{data} differs from its manifest's SHA-256 (damaged)"
-        return data, None
+        return data, _not_frames(sequence, size, data)
 
     def problem(self, sequence: Sequence, size: tuple[int, int], checksum: bool = False) -> str | None:
-        """Why the cache cannot be used as it is (missing, stale, a data file of another size, or with
-        `checksum` one whose content changed), or None when it can."""
+        """Why the cache cannot be used as it is (missing, stale, a data file of another size or of frames of one
+        value, or with `checksum` one whose content changed), or None when it can."""
         return self._check(sequence, size, checksum)[1]
 
     def lookup(self, sequence: Sequence, size: tuple[int, int]) -> Path | None:
-        """The data file of a valid cache (key and data size checked), or None when missing, stale or truncated."""
+        """The data file of a valid cache (key, data size and sampled frames checked), or None when missing,
+        stale, truncated or not frames."""
         data, problem = self._check(sequence, size, checksum=False)
         return None if problem else data
 
@@ -122,7 +148,7 @@ class FrameCache:
         return data
 
     def get(self, sequence: Sequence, size: tuple[int, int]) -> Path:
-        """The data file, built first when missing, stale or truncated."""
+        """The data file, built first when missing, stale, truncated or not frames."""
         return self.lookup(sequence, size) or self.build(sequence, size)
 
     def reader(self, sequence: Sequence, size: tuple[int, int]) -> SequenceReader:
