@@ -25,6 +25,7 @@ WARNINGS = (
 # Log records of Lightning (matched anywhere in the message).
 LOGS = (
     "try installing [litlogger]",  # an advertisement, on every run
+    "Trainer already configured with model summary callbacks",  # dvo's own (dvo.lit.callbacks.ParameterSummary)
 )
 LOGGERS = ("lightning.pytorch.utilities.rank_zero", "lightning.fabric.utilities.rank_zero")
 

@@ -21,10 +21,11 @@ from typing import TYPE_CHECKING, Any, cast
 
 import lightning as L
 import torch
-from lightning.pytorch.callbacks import RichProgressBar
+from lightning.pytorch.callbacks import RichModelSummary, RichProgressBar
 from lightning.pytorch.loggers import WandbLogger
 from lightning.pytorch.trainer.states import TrainerFn
 from lightning.pytorch.utilities.exceptions import SIGTERMException
+from lightning.pytorch.utilities.model_summary.model_summary import get_formatted_model_size, get_human_readable_count
 
 from dvo.atomic import write_error
 from dvo.errors import dvo_cause
@@ -133,6 +134,41 @@ class StepProgressBar(RichProgressBar):
         else:
             description = f"Epoch {current_epoch}" + (f" of max_steps {max_steps}" if max_steps > 0 else "")
         return f"{description:{len(self.validation_description)}}"
+
+
+class ParameterSummary(RichModelSummary):
+    """Lightning's rich model summary, without its FLOPs column and total when they read 0: Lightning counts FLOPs
+    only on a module's `example_input_array`, which VOModule has none of (the size of its windows comes with the
+    data), so they would say "Total FLOPs: 0" on every run."""
+
+    @staticmethod
+    def summarize(summary_data: list[tuple[str, list[str]]], total_parameters: int, trainable_parameters: int,
+                  model_size: float, total_training_modes: dict[str, int], total_flops: int,
+                  **summarize_kwargs: Any) -> None:
+        """Prints the table of the modules and the totals (Lightning's `RichModelSummary.summarize`)."""
+        from rich import get_console
+        from rich.table import Table
+
+        columns = [(name, cells) for name, cells in summary_data if total_flops or name != "FLOPs"]
+        table = Table(header_style=summarize_kwargs.get("header_style", "bold magenta"))
+        for name, _ in columns:
+            table.add_column(name, style="dim" if name == " " else None,
+                             justify="left" if name in (" ", "Name", "Type", "Mode") else "right")
+        for row in zip(*(cells for _, cells in columns), strict=True):
+            table.add_row(*row)
+        totals = {"Trainable params": get_human_readable_count(trainable_parameters),
+                  "Non-trainable params": get_human_readable_count(total_parameters - trainable_parameters),
+                  "Total params": get_human_readable_count(total_parameters),
+                  "Total estimated model params size (MB)": get_formatted_model_size(model_size),
+                  "Modules in train mode": total_training_modes["train"],
+                  "Modules in eval mode": total_training_modes["eval"]}
+        if total_flops:
+            totals["Total FLOPs"] = get_human_readable_count(total_flops)
+        grid = Table.grid(expand=True)
+        for label, value in totals.items():
+            grid.add_row(f"[bold]{label}[/]: {value}")
+        get_console().print(table)
+        get_console().print(grid)
 
 
 # The learning criterion of `time_to_accuracy`: both per-frame correlations on the validation sequences.

@@ -21,7 +21,7 @@ from typing import Any
 from jsonargparse import ArgumentError, Namespace
 from jsonargparse.typing import NonNegativeInt
 from lightning.pytorch import Trainer
-from lightning.pytorch.callbacks import Callback, ModelCheckpoint, ProgressBar
+from lightning.pytorch.callbacks import Callback, ModelCheckpoint, ModelSummary, ProgressBar
 from lightning.pytorch.cli import LightningArgumentParser, LightningCLI, SaveConfigCallback
 from lightning.pytorch.loggers import CSVLogger, Logger, WandbLogger
 from lightning.pytorch.utilities.exceptions import MisconfigurationException, SIGTERMException
@@ -29,7 +29,7 @@ from lightning.pytorch.utilities.exceptions import MisconfigurationException, SI
 from dvo.atomic import replacing
 from dvo.checkpoint import CheckpointError
 from dvo.errors import ConfigError, DataError, DvoError, dvo_cause
-from dvo.lit.callbacks import LastCheckpoint, ResultsCallback, StepProgressBar
+from dvo.lit.callbacks import LastCheckpoint, ParameterSummary, ResultsCallback, StepProgressBar
 from dvo.lit.checkpoint_io import AtomicCheckpointIO
 from dvo.lit.lock import launches_run, run_lock
 from dvo.lit.options import check_config_files, check_values, usage_error
@@ -154,6 +154,8 @@ class DvoCLI(LightningCLI):
                      *self._checkpoints(cfg.save_every_n_steps, cfg.precise_bn_batches)]
         if trainer.get("enable_progress_bar") is not False and not any(isinstance(c, ProgressBar) for c in callbacks):
             callbacks.append(StepProgressBar())
+        if trainer.get("enable_model_summary") is not False and not any(isinstance(c, ModelSummary) for c in callbacks):
+            callbacks.append(ParameterSummary())
         logger = trainer.get("logger")
         plugins = trainer.get("plugins") or []
         return super().instantiate_trainer(
