@@ -55,8 +55,9 @@ def quiet() -> Iterator[None]:
                 logger.removeFilter(drop)
 
 
-# A line of a captured console that is a warning: Python's `file:line: SomethingWarning: ...` or a logged warning.
-WARNING_LINE = re.compile(r"(Warning: |^WARNING|^\[?warn)", re.IGNORECASE)
+# A line of a captured console that is a warning: Python's `file:line: SomethingWarning: ...`, a logged warning or
+# wandb's (`wandb: WARNING ...`).
+WARNING_LINE = re.compile(r"(Warning: |^WARNING|^\[?warn|^wandb: WARNING)", re.IGNORECASE)
 
 
 def unexpected_warnings(text: str, expected: tuple[str, ...] = ()) -> list[str]:

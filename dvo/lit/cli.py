@@ -171,10 +171,12 @@ class DvoCLI(LightningCLI):
         # One CSV folder per launch (csv/version_N/metrics.csv): CSVLogger rewrites an existing file.
         loggers: list[Logger] = [CSVLogger(save_dir=str(self.run.root), name="csv")]
         if cfg.wandb and os.environ.get("WANDB_MODE", "offline") != "disabled":
+            import wandb  # only for runs that log to it
+
             os.environ.setdefault("WANDB_MODE", "offline")
             self.held.push(_end_wandb_run)
             loggers.append(
-                WandbLogger(
+                QuietWandbLogger(
                     name=self.run.name,
                     id=self.run.wandb_id(),
                     save_dir=str(self.run.root),
@@ -182,6 +184,7 @@ class DvoCLI(LightningCLI):
                     group=cfg.group,
                     resume="allow",
                     offline=os.environ["WANDB_MODE"] == "offline",
+                    settings=wandb.Settings(quiet=True),
                 )
             )
         return loggers
@@ -197,6 +200,16 @@ class DvoCLI(LightningCLI):
         )
         precise = [PreciseBatchNorm(str(self.run.last_checkpoint), precise_bn_batches)] if precise_bn_batches else []
         return [*precise, LastCheckpoint(self.run.last_checkpoint, every_n_steps), best, ResultsCallback()]
+
+
+class QuietWandbLogger(WandbLogger):
+    """Lightning's wandb logger without the `anonymous=None` it passes to `wandb.init` whatever it is given, which
+    recent wandb versions answer with "The anonymous setting has no effect" on every run. dvo's runs also pass
+    `wandb.Settings(quiet=True)`: no version banner, no 30-line history and summary at the end of each run."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self._wandb_init.pop("anonymous", None)
 
 
 def _end_wandb_run(exc_type: type[BaseException] | None, *_: object) -> None:
