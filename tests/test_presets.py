@@ -315,3 +315,16 @@ def test_the_tum_synthetic_presets():
     network = final["model"]["init_args"]["network"]["init_args"]
     assert (network["mode"], network["theta_rot"], network["theta_trans"]) == ("full", 0.03, 0.05)
     assert final["monitor"] == pairs["monitor"] == "val/rpe_trans"
+
+
+@pytest.mark.parametrize(("probe", "stage"), [("study/conf/real_footage/demo_photometric.yaml", "conf/demo.yaml"),
+                                              ("study/conf/real_footage/pairs_photometric.yaml",
+                                               "conf/stages/demo_pairs.yaml")])
+def test_a_real_footage_probe_is_its_demo_stage_but_for_its_one_change(probe, stage):
+    """study/real-footage/README.md: a probe changes one thing (here the photometric augmentation's gamma and
+    noise), everything else resolves as the demo's stage."""
+    augmentation = "model.init_args.augmentation.init_args"
+    changed = {f"{augmentation}.gamma": 0.7, f"{augmentation}.noise": 0.03}
+    ours, demo = leaves(resolved(*configs(probe))), leaves(resolved(*configs(stage)))
+    assert {k: v for k, v in ours.items() if ours[k] != demo.get(k)} == changed
+    assert ours.keys() == demo.keys()
