@@ -11,7 +11,9 @@
 3. Evaluates the trained network, prints the drift and the learning diagnostics (per-frame speed and yaw-rate
    correlation) side by side, and writes them to `runs/demo/demo.json`:
    `{"untrained": {"Avg": {...}, "<sequence>": {...}}, "trained": {...}, "wall_s": seconds}`, each entry
-   with `t_rel` (%), `r_rel` (deg/100 m), `speed_corr`, `yaw_corr` (null where not measurable).
+   with `t_rel` (%), `r_rel` (deg/100 m), `speed_corr`, `yaw_corr` (null where not measurable); a TUM-layout
+   chain (`--config conf/tum_synthetic.yaml ...`) has `rpe_trans` (m/s) and `rpe_rot` (deg/s) in place of the
+   drift.
 4. Checks the networks on real footage (`dvo.real_footage`): the real KITTI 06 sample of `--real-data` with the
    network of that layout, its untrained twin and the classic baseline, and the same for the real TUM fr1/rpy
    sample: the trained network reads the sample of its own layout, the shipped weights (weights/) the other.
@@ -43,18 +45,30 @@ FIT_ARGUMENTS = True  # `dvo demo -- --trainer.max_steps 20`: to every stage's `
 CONF = Path("conf/demo.yaml")  # the project's presets, relative to its root (where `make demo` runs)
 PAIRS_CONF = Path("conf/stages/demo_pairs.yaml")
 FLOW_CONF = Path("conf/stages/demo_flow.yaml")
-QUANTITIES = ("t_rel", "r_rel", "speed_corr", "yaw_corr")
-# demo.json's Avg entry: the mean of the sequences (the paper's Avg row) of each quantity.
-AVERAGE_KEYS = {"t_rel": "test/t_rel_avg", "r_rel": "test/r_rel_avg", "speed_corr": "test/speed_corr",
-                "yaw_corr": "test/yaw_corr"}
+# The columns of the synthetic table and of demo.json's entries, by the test data's layout: quantity ->
+# (header, the results.json key of the Avg row). KITTI: the devkit's drift; TUM: RPE over 1 s (rooms are far
+# shorter than the devkit's 100 m segments). Both: the learning diagnostics.
+DIAGNOSTICS = {"speed_corr": ("speed corr", "test/speed_corr"), "yaw_corr": ("yaw-rate corr", "test/yaw_corr")}
+COLUMNS = {"kitti": {"t_rel": ("t_rel %", "test/t_rel_avg"), "r_rel": ("r_rel deg/100m", "test/r_rel_avg"),
+                     **DIAGNOSTICS},
+           "tum": {"rpe_trans": ("RPE m/s", "test/rpe_trans"), "rpe_rot": ("RPE deg/s", "test/rpe_rot"),
+                   **DIAGNOSTICS}}
+
+
+def _layout(test: dict[str, float]) -> str:
+    """The layout of the test values: `tum` where they hold RPE and no drift, else `kitti`."""
+    return "tum" if "test/rpe_trans" in test and "test/t_rel_avg" not in test else "kitti"
 
 
 def summary(test: dict[str, float]) -> dict[str, dict[str, float | None]]:
-    """demo.json's entry of one network from its `results.json` test values."""
-    sequences = sorted({k.split("/")[-1] for k in test if k.startswith("test/t_rel/")})
-    out = {"Avg": {q: test.get(key) for q, key in AVERAGE_KEYS.items()}}
+    """demo.json's entry of one network from its `results.json` test values: `Avg` and each test sequence,
+    with the quantities of `COLUMNS` of their layout."""
+    columns = COLUMNS[_layout(test)]
+    first = next(iter(columns))
+    sequences = sorted({k.split("/")[-1] for k in test if k.startswith(f"test/{first}/")})
+    out = {"Avg": {q: test.get(key) for q, (_, key) in columns.items()}}
     for seq in sequences:
-        out[seq] = {q: test.get(f"test/{q}/{seq}") for q in QUANTITIES}
+        out[seq] = {q: test.get(f"test/{q}/{seq}") for q in columns}
     return without_nan(out)
 
 
@@ -62,7 +76,8 @@ def _table(untrained: dict[str, dict], trained: dict[str, dict]) -> Table:
     """One row per test sequence and the Avg; each cell `untrained -> trained`."""
     table = Table(title="Synthetic test sequences, untrained -> trained")
     table.add_column("sequence")
-    for header in ("t_rel %", "r_rel deg/100m", "speed corr", "yaw-rate corr"):
+    layout = "tum" if "rpe_trans" in trained["Avg"] else "kitti"
+    for header, _ in COLUMNS[layout].values():
         table.add_column(header, justify="right")
 
     def cell(name: str, q: str) -> str:
@@ -70,7 +85,7 @@ def _table(untrained: dict[str, dict], trained: dict[str, dict]) -> Table:
         return " -> ".join("-" if v is None else f"{v:.2f}" for v in values)
 
     for name in [k for k in trained if k != "Avg"] + ["Avg"]:
-        table.add_row("Avg" if name == "Avg" else name, *(cell(name, q) for q in QUANTITIES))
+        table.add_row(name, *(cell(name, q) for q in COLUMNS[layout]))
     return table
 
 
