@@ -3,7 +3,9 @@
 Every file dvo writes goes through `replacing` (a temporary path beside the target, for writers that take a
 file name: matplotlib, torch.export, ONNX, numpy) or `open_atomic` (a file object): the body writes the
 temporary file, which is fsynced and renamed over the target when the body returns and removed when it raises,
-so a killed process or a full disk leaves the previous file or the new one, never a partial one.
+so a killed process or a full disk leaves the previous file or the new one, never a partial one. A temporary file
+is named with its writer's host and process id; the next write of the same target removes those whose process
+no longer runs (a writer killed with SIGKILL cannot remove its own).
 
 A full disk, a read-only file system or a refused permission (the `OSError` raised, or found in the chain of
 the exception raised: torch's zip writer wraps it in a RuntimeError) becomes a `WriteError`, one line and exit
@@ -14,9 +16,12 @@ status 2: `cannot write PATH: no space left on device (N MiB free)` / `read-only
 from __future__ import annotations
 
 import errno
+import glob
 import os
+import re
 import secrets
 import shutil
+import socket
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -100,15 +105,38 @@ def _fsync(path: Path) -> None:
         os.close(fd)
 
 
+def _running(pid: int) -> bool:
+    """Whether process `pid` runs on this host (a process of another user counts)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _remove_stale(path: Path, prefix: str) -> None:
+    """Removes the temporary files of `path` (`.STEM.tmp-HOST-PID-HEX.SUFFIX`, `prefix` the part up to HOST-)
+    whose writer on this host no longer runs: it was killed before it could remove them."""
+    name = re.compile(rf"{re.escape(prefix)}(\d+)-[0-9a-f]{{8}}{re.escape(path.suffix)}")
+    for tmp in path.parent.glob(f"{glob.escape(prefix)}*{glob.escape(path.suffix)}"):
+        if (found := name.fullmatch(tmp.name)) and not _running(int(found[1])):
+            tmp.unlink(missing_ok=True)
+
+
 @contextmanager
 def replacing(path: str | Path) -> Iterator[Path]:
-    """A new temporary file beside `path`, with its suffix (`.02.tmp-1f2e3d4c.txt`), for the body to write by
-    name; fsynced and renamed over `path` when the body returns, removed when it raises. Parents are created;
-    a failed write is a `WriteError`."""
+    """A new temporary file beside `path`, with its suffix (`.02.tmp-node1-4242-1f2e3d4c.txt`: host, process id),
+    for the body to write by name; fsynced and renamed over `path` when the body returns, removed when it raises.
+    Parents are created; the temporary files of killed writers of `path` removed; a failed write is a
+    `WriteError`."""
     path = Path(path)
     with write_errors(path):
         check_folder(path.parent, path).mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.stem}.tmp-{secrets.token_hex(4)}{path.suffix}")
+        prefix = f".{path.stem}.tmp-{socket.gethostname()}-"
+        _remove_stale(path, prefix)
+        tmp = path.with_name(f"{prefix}{os.getpid()}-{secrets.token_hex(4)}{path.suffix}")
         os.close(os.open(tmp, _CREATE, _MODE))
         try:
             yield tmp

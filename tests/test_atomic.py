@@ -6,6 +6,8 @@ where the test may mount one, on a real full or read-only tmpfs (conftest's `ful
 
 import errno
 import os
+import socket
+import subprocess
 from collections.abc import Callable
 from pathlib import Path
 
@@ -106,6 +108,24 @@ def test_other_errors_of_the_body_pass_and_leave_nothing(tmp_path: Path) -> None
         tmp.write_text("partial")
         _ = 1 / 0
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_write_removes_the_temporary_files_killed_writers_of_its_target_left(tmp_path: Path) -> None:
+    """A writer killed with SIGKILL leaves its temporary file; the next write of the target removes it, but not
+    those of a writer that still runs, of another host or of another target."""
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    host = socket.gethostname()
+    left = {name: tmp_path / name for name in (
+        f".00.tmp-{host}-{dead.pid}-0123abcd.txt",  # killed: removed
+        f".00.tmp-{host}-{os.getpid()}-0123abcd.txt",  # running: kept
+        f".00.tmp-elsewhere-{dead.pid}-0123abcd.txt",  # another host's: kept
+        f".01.tmp-{host}-{dead.pid}-0123abcd.txt",  # another target's: kept
+    )}
+    for path in left.values():
+        path.write_text("partial")
+    write_trajectory(tmp_path / "00.txt", _trajectory(), "kitti")
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["00.txt", *list(left)[1:]])
 
 
 def test_a_wrapped_write_error_is_found_in_the_chain(tmp_path: Path) -> None:

@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -55,6 +56,56 @@ def test_sigkill_then_the_same_command_resumes(tiny_fit_args):
     assert done.returncode == 0, done.stderr[-2000:]
     assert f"resuming killed from {last}" in done.stderr
     assert _step(last) == killed_at + 4
+
+
+def _killed_when(args: list[str], appears: Path) -> None:
+    """`dvo <args>` in a subprocess, killed with SIGKILL once `appears` exists (unless it ended before)."""
+    env = {**os.environ, "WANDB_MODE": "disabled"}
+    proc = subprocess.Popen([sys.executable, "-m", "dvo.cli", *args], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 300
+    while not appears.exists() and proc.poll() is None:
+        assert time.monotonic() < deadline, f"{appears} did not appear"
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert appears.exists(), f"dvo {args[0]} ended (exit status {proc.returncode}) before it wrote"
+
+
+def _whole(path: Path) -> None:
+    """Asserts that an output file of `dvo predict-seq` or `dvo export` is complete: it reads back."""
+    if path.suffix == ".txt":
+        assert np.loadtxt(path).shape == (160, 12), path  # a trajectory of the tiny set's 160 frames
+    elif path.suffix == ".json":
+        assert json.loads(path.read_text())["frames"] == 160, path
+    else:
+        torch.export.load(path)
+
+
+@pytest.mark.parametrize("command", ["predict-seq", "export"])
+def test_sigkill_during_export_or_predict_seq_then_a_rerun_leaves_whole_files(command, tiny_run, tiny_synthetic,
+                                                                                tmp_path):
+    """Killed as soon as its output folder appears (at its first write), a command leaves whole files or none;
+    run again, it writes every file, whole, and no temporary file of the killed one is left."""
+    out = tmp_path / "out"
+    if command == "predict-seq":
+        root = next(Path(tiny_synthetic["root"]).glob("kitti-car-3x160-*"))
+        args = ["predict-seq", "--ckpt", str(tiny_run / "checkpoints" / "last.ckpt"), "--dataset", "kitti",
+                "--root", str(root), "--sequences", "00", "01", "02", "--out", str(out), "--device", "cpu"]
+        files = [f"{name}{suffix}" for name in ("00", "01", "02") for suffix in (".json", ".txt")]
+    else:
+        args = ["export", "--ckpt", str(tiny_run), "--format", "torch-export", "--out", str(out / "vo.pt2")]
+        files = ["vo.pt2"]
+    _killed_when(args, out)
+    left = [path for path in out.iterdir() if not path.name.startswith(".")]  # not the killed writer's temporary
+    for path in left:
+        _whole(path)
+    assert command == "export" or len(left) < len(files)  # killed partway (a program is one write)
+    done = _dvo(args, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert sorted(p.name for p in out.iterdir()) == files
+    for name in files:
+        _whole(out / name)
 
 
 @pytest.mark.parametrize("launcher", ["local", "srun"])
