@@ -9,8 +9,11 @@ import numpy as np
 import pytest
 
 from dvo.cli import main as dvo
+from dvo.errors import ConfigError
 from dvo.export import ExportMetadata, load_exported
 from dvo.export import precision as precision_module
+from dvo.export.checkpoint import split_readers
+from dvo.export.quantize import INT8_FLOAT_LAYERS, layer_of
 from dvo.inference import load_network
 from dvo.trajectory import read_kitti
 
@@ -92,6 +95,33 @@ def test_the_records_state_precision_calibration_and_camera(programs: dict[str, 
     assert calibration["split"] == "train" and calibration["data"].endswith("SyntheticDataModule")
     assert calibration["windows"] == WINDOWS and calibration["frames"] == WINDOWS * 5
     assert set(calibration["sequences"]) <= {"00", "01"}  # the training split; 02 is held out
+    assert calibration["float_layers"] == list(INT8_FLOAT_LAYERS)
+
+
+def test_int8_keeps_the_float_layers_in_float32(programs: dict[str, Path]) -> None:
+    import onnx
+
+    graph = onnx.load(str(programs["int8"])).graph
+    floats = {i.name for i in graph.initializer if i.data_type == onnx.TensorProto.FLOAT}
+    convs = [node for node in graph.node if node.op_type == "Conv"]
+    kept = {layer_of(node.input[1]) for node in convs if node.input[1] in floats}  # a float weight, not dequantised
+    assert kept == {"network.encoder.conv1.0"} and len(convs) > len(kept)
+
+
+def test_layer_names_of_the_optimised_graph() -> None:
+    assert layer_of("ConvBnFusion_W_network.refining.fuse.0.0.weight_token_4") == "network.refining.fuse.0.0"
+    assert layer_of("network.tracking.U.gates.weight") == "network.tracking.U.gates"
+
+
+def test_calibration_reads_the_training_split_where_data_root_says(tiny_run: Path, data_root: Path,
+                                                                  tmp_path: Path) -> None:
+    network = load_network(tiny_run / "checkpoints" / "last.ckpt")
+    network.config["data"]["init_args"]["root"] = str(tmp_path / "moved")  # as a weights file used elsewhere
+    with pytest.raises(ConfigError, match="pass --data-root, the folder that holds it"):
+        split_readers(network, "train")
+    for root in (data_root.parent, data_root):  # the data root, or the rendered dataset's own folder
+        readers, source = split_readers(network, "train", root=root)
+        assert [r.name for r in readers] == ["00", "01"] and source["root"] == str(data_root.parent)
 
 
 def test_records_of_files_before_precisions_read_as_fp32() -> None:
@@ -118,6 +148,12 @@ def test_refused_precisions_are_one_line(tiny_run: Path, tmp_path: Path, monkeyp
     _one_line_error(export("torch-export", "bf16", "x.pt2"), "this CPU has no native bfloat16 arithmetic", capsys)
     _one_line_error(export("onnx", "bf16", "x.onnx"), "bf16 is written as --format torch-export, not onnx", capsys)
     _one_line_error(export("torch-export", "int8", "x.pt2"), "int8 is written as --format onnx", capsys)
+    _one_line_error([*export("onnx", "fp32", "x.onnx"), "--data-root", str(tmp_path)],
+                    "--data-root is read by --precision int8, not fp32", capsys)
+    _one_line_error([*export("onnx", "int8", "x.onnx"), "--data-root", str(tmp_path / "none")],
+                    "no such folder", capsys)
+    _one_line_error([*export("onnx", "int8", "x.onnx"), "--float-layers", "network.nothing"],
+                    "--float-layers network.nothing: no convolution of the network", capsys)
     assert not list(tmp_path.iterdir())
 
 

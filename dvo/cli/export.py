@@ -2,12 +2,14 @@
 
     dvo export --ckpt RUN_OR_CKPT --format torch-export|onnx --out FILE [--config CONFIG] [--size HxW]
                [--seq-len T] [--dataset NAME] [--precision fp32|bf16|int8] [--calibration-windows N]
+               [--data-root DIR] [--float-layers [MODULE ...]]
 
 The network is rebuilt as `dvo predict-seq` rebuilds it and exported as its window step
 (`dvo.export.checkpoint`): T uint8 frames in, their T poses relative to the first out, with the target
 statistics, the memory thresholds and a `dvo.json` record inside, in float32, bfloat16 (torch-export, on a CPU
-with native bfloat16) or int8 (ONNX, calibrated on N windows of the run's training split). After writing, the
-file is loaded and run on one window of random frames against the eager float32 network, and the largest
+with native bfloat16) or int8 (ONNX, calibrated on N windows of the run's training split, read from the run's
+data root or from --data-root: a weights file names the root relative to where it was trained). After writing,
+the file is loaded and run on one window of random frames against the eager float32 network, and the largest
 difference is printed.
 """
 
@@ -20,7 +22,7 @@ from dvo.cli.arguments import parse_size, positive_int
 from dvo.export.checkpoint import check_export, export_checkpoint
 from dvo.export.precision import Precision
 from dvo.export.program import ExportFormat
-from dvo.export.quantize import CALIBRATION_WINDOWS
+from dvo.export.quantize import CALIBRATION_WINDOWS, INT8_FLOAT_LAYERS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -35,11 +37,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="arithmetic of the program: bf16 as torch-export, int8 as onnx")
     parser.add_argument("--calibration-windows", type=positive_int, default=CALIBRATION_WINDOWS,
                         help=f"int8: windows of the training split it is calibrated on ({CALIBRATION_WINDOWS})")
+    parser.add_argument("--float-layers", nargs="*", metavar="MODULE",
+                        help="int8: the network's modules whose convolutions stay float32, by name or prefix "
+                             f"(default: {' '.join(INT8_FLOAT_LAYERS) or 'none'}; none: all int8)")
+    parser.add_argument("--data-root", type=Path,
+                        help="int8: the run's data root (data.init_args.root; for rendered data also the rendered "
+                             "dataset's folder), where the training split is (default: the run's, from here)")
 
 
 def run(args: argparse.Namespace) -> int:
     path, metadata, step = export_checkpoint(args.ckpt, args.format, args.out, args.config, args.size, args.seq_len,
-                                             args.dataset, args.precision, args.calibration_windows)
+                                             args.dataset, args.precision, args.calibration_windows,
+                                             args.data_root, args.float_layers)
     H, W = metadata.image_size
     calibrated = "" if metadata.calibration is None else f" calibrated on {metadata.calibration['windows']} windows,"
     print(f"{path}: {args.format} {metadata.precision},{calibrated} {metadata.mode}, windows of {metadata.window} "

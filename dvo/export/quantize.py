@@ -15,6 +15,7 @@ symbolic shape inference fails on the exported graph. The calibration data is st
 from __future__ import annotations
 
 import logging
+import re
 import tempfile
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
@@ -24,7 +25,7 @@ import numpy as np
 
 from dvo.atomic import replacing
 from dvo.data.sequence import FrameSource
-from dvo.errors import DataError
+from dvo.errors import ConfigError, DataError
 from dvo.export.metadata import INPUT_NAME, METADATA_KEY, ExportMetadata
 from dvo.export.program import ExportFormat, WindowStep, write_program
 
@@ -34,6 +35,9 @@ CALIBRATION_WINDOWS = 16  # default of `dvo export --calibration-windows`
 # 1e-2 from orthonormal, measured); the heads' linear layers, attention, gates' nonlinearities stay float32.
 QUANTIZED_OPS = ("Conv",)
 CALIBRATION_METHOD = "MinMax"
+# convolutions kept float32 by default (`dvo export --float-layers`): the layers whose int8 costs the most accuracy,
+# measured per layer on the demo network (docs/prediction.md, "Precisions, measured")
+INT8_FLOAT_LAYERS: tuple[str, ...] = ("network.encoder.conv1",)
 
 
 def spread_windows(lengths: Sequence[int], window: int, count: int) -> list[tuple[int, int]]:
@@ -88,10 +92,57 @@ def _optimised(model: Path, out: Path) -> Path:
     return out
 
 
-def write_int8(step: WindowStep, metadata: ExportMetadata, path: str | Path, calibration: Iterable[np.ndarray]) -> Path:
-    """Export `step` as float32 ONNX, quantise it on the (T, 3, H, W) uint8 windows of `calibration`
-    (`CalibrationWindows`) and write the int8 program with `metadata` inside to `path`, atomically (the float32
-    and intermediate files live in a temporary folder beside it)."""
+def layer_of(weight: str) -> str:
+    """The network's module a convolution weight of the optimised graph belongs to: its parameter name without
+    `.weight`, whatever ONNX Runtime's batch-norm folding (`ConvBnFusion_W_` prefix) and the unrolled loops'
+    copies (`_token_<k>` suffix) made of it (`network.refining.fuse.0.0`)."""
+    name = re.sub(r"_token_\d+$", "", weight.removeprefix("ConvBnFusion_W_"))
+    return name.removesuffix(".weight")
+
+
+def conv_layers(model: Path) -> dict[str, list[str]]:
+    """Module name -> the names of its convolution nodes in the ONNX file `model` (one node per call: the loops
+    over the window are unrolled, so a ConvLSTM's gate convolution has one node per frame)."""
+    import onnx
+
+    layers: dict[str, list[str]] = {}
+    for node in onnx.load(str(model), load_external_data=False).graph.node:
+        if node.op_type in QUANTIZED_OPS:
+            layers.setdefault(layer_of(node.input[1]), []).append(node.name)
+    return layers
+
+
+def step_convolutions(step: WindowStep) -> dict[str, list[str]]:
+    """Module name -> [itself] for each convolution of `step` (the names `conv_layers` finds in its graph)."""
+    import torch
+
+    return {name: [name] for name, module in step.named_modules() if isinstance(module, torch.nn.Conv2d)}
+
+
+def float_nodes(layers: dict[str, list[str]], float_layers: Sequence[str]) -> list[str]:
+    """The nodes of the modules named (or under a module named) in `float_layers`.
+
+    Raises:
+        ConfigError: a name that is no convolution module nor a prefix of one (the message lists them).
+    """
+    nodes = []
+    for name in float_layers:
+        matched = [layer for layer in layers if layer == name or layer.startswith(f"{name}.")]
+        if not matched:
+            raise ConfigError(f"--float-layers {name}: no convolution of the network is or is under it; they are "
+                              f"{', '.join(layers)}")
+        nodes += [node for layer in matched for node in layers[layer]]
+    return nodes
+
+
+def quantize_onnx(fp32: Path, path: Path, calibration: Iterable[np.ndarray], metadata: ExportMetadata,
+                  float_layers: Sequence[str] = (), cache: Path | None = None) -> Path:
+    """Quantise the float32 program `fp32` (a file of `write_program`) to int8 at `path` (not atomically: see
+    `write_int8`), the convolutions of `float_layers` (`float_nodes`) kept float32, `metadata` inside.
+
+    `cache`: ONNX Runtime's calibration cache (the activation ranges, JSON): read when it exists, else
+    written after calibrating, so that variants of one program (other `float_layers`) calibrate once.
+    """
     import onnx
     from onnxruntime.quantization import (
         CalibrationDataReader,
@@ -109,19 +160,34 @@ def write_int8(step: WindowStep, metadata: ExportMetadata, path: str | Path, cal
             frames = next(self.windows, None)
             return None if frames is None else {INPUT_NAME: frames}
 
-    path = Path(path)
     root = logging.getLogger()
     level, root.level = root.level, max(root.level, logging.ERROR)  # onnxruntime advises quant_pre_process: see above
+    try:
+        with tempfile.TemporaryDirectory(dir=path.parent, prefix=".dvo-int8-") as folder:
+            optimised = _optimised(fp32, Path(folder) / "optimised.onnx")
+            exclude = float_nodes(conv_layers(optimised), float_layers)
+            quantize_static(optimised, path, Reader(), quant_format=QuantFormat.QDQ,
+                            op_types_to_quantize=list(QUANTIZED_OPS), per_channel=True,
+                            activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8,
+                            calibrate_method=CalibrationMethod.MinMax, nodes_to_exclude=exclude,
+                            calibration_cache_path=cache)
+    finally:
+        root.setLevel(level)
+    model = onnx.load(str(path))
+    del model.metadata_props[:]
+    model.metadata_props.add(key=METADATA_KEY, value=metadata.to_json())
+    onnx.save(model, str(path))
+    return path
+
+
+def write_int8(step: WindowStep, metadata: ExportMetadata, path: str | Path, calibration: Iterable[np.ndarray],
+               float_layers: Sequence[str] = ()) -> Path:
+    """Export `step` as float32 ONNX, quantise it on the (T, 3, H, W) uint8 windows of `calibration`
+    (`CalibrationWindows`), the convolutions of `float_layers` kept float32 (`quantize_onnx`), and write the int8
+    program with `metadata` inside to `path`, atomically (the float32 and intermediate files live in a temporary
+    folder beside it)."""
+    path = Path(path)
     with tempfile.TemporaryDirectory(dir=path.parent, prefix=".dvo-int8-") as folder, replacing(path) as tmp:
         fp32 = write_program(step, metadata, Path(folder) / "fp32.onnx", ExportFormat.ONNX)
-        optimised = _optimised(fp32, Path(folder) / "optimised.onnx")
-        quantize_static(optimised, tmp, Reader(), quant_format=QuantFormat.QDQ,
-                        op_types_to_quantize=list(QUANTIZED_OPS), per_channel=True,
-                        activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8,
-                        calibrate_method=CalibrationMethod.MinMax)
-        model = onnx.load(tmp)
-        del model.metadata_props[:]
-        model.metadata_props.add(key=METADATA_KEY, value=metadata.to_json())
-        onnx.save(model, tmp)
-    root.setLevel(level)
+        quantize_onnx(fp32, Path(tmp), calibration, metadata, float_layers)
     return path
