@@ -14,10 +14,12 @@ import torch
 from matplotlib.path import Path as Polygon
 
 from dvo.cli import main as dvo
+from dvo.core.motion import frame_motion
 from dvo.data import kitti, tum
 from dvo.data.images import read_rgb
 from dvo.errors import ConfigError
 from dvo.render import (
+    MOTIONS,
     Scene,
     SyntheticSequence,
     car_motion,
@@ -105,6 +107,18 @@ def test_car_motion_is_kitti_like():
     assert speed.max() <= 25.0 + 1e-9 and speed.max() > 10
     assert np.allclose(np.diff(times), 0.1) and np.allclose(poses[0], np.eye(4))
     assert np.abs(poses[:, 1, 3]).max() < 1e-9  # the camera stays at its height (y down)
+
+
+def test_quick_hand_held_motion_turns_at_fr1_rpy_pace():
+    """`handheld-quick` draws its sequences about twice as quick as `handheld-varied` (median yaw per frame),
+    with fr1/rpy's 2.1 degrees per frame inside the spread of its sequences."""
+    def yaw_per_frame(motion):
+        return [np.degrees(np.abs(frame_motion(motion(300, np.random.default_rng(s))[0])[1])).mean()
+                for s in range(20)]
+
+    varied, quick = yaw_per_frame(MOTIONS["handheld-varied"][0]), yaw_per_frame(MOTIONS["handheld-quick"][0])
+    assert np.median(quick) > 1.7 * np.median(varied)
+    assert min(quick) < 2.1 < max(quick) and max(varied) < 2.1
 
 
 @pytest.mark.parametrize(("layout", "motion"), [("kitti", "car"), ("tum", "handheld")])

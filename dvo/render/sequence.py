@@ -11,7 +11,7 @@ import torch
 
 from dvo.errors import ConfigError
 from dvo.render.camera import default_intrinsics, render, to_uint8
-from dvo.render.motions import car_motion, handheld_motion, varied_handheld_motion
+from dvo.render.motions import car_motion, handheld_motion, quick_handheld_motion, varied_handheld_motion
 from dvo.render.scenes import Scene, room_scene, street_scene
 from dvo.render.streets import road_scene
 
@@ -22,7 +22,8 @@ SEED_STRIDE = 1000  # sequence i of seed s uses seed s * SEED_STRIDE + i
 MOTIONS = {"car": (car_motion, street_scene, KITTI_FOCAL_RATIO),
            "road": (car_motion, road_scene, KITTI_FOCAL_RATIO),  # the car in a street as KITTI's (`streets`)
            "handheld": (handheld_motion, room_scene, TUM_FOCAL_RATIO),
-           "handheld-varied": (varied_handheld_motion, room_scene, TUM_FOCAL_RATIO)}  # the pace drawn too
+           "handheld-varied": (varied_handheld_motion, room_scene, TUM_FOCAL_RATIO),  # the pace drawn too
+           "handheld-quick": (quick_handheld_motion, room_scene, TUM_FOCAL_RATIO)}  # drawn 3x quicker
 
 
 @dataclass
