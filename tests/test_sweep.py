@@ -234,3 +234,27 @@ def test_a_key_without_a_label_prefixes_no_run_name_and_keeps_its_column(tmp_pat
     rows = sweep.summary_rows(grid, cells)
     assert [(row["mode"], row["seed"], row["status"]) for row in rows] == [("tracking", 0, "incomplete"),
                                                                            ("full", 0, "incomplete")]
+
+
+@pytest.mark.slow
+def test_a_study_sweep_runs_and_resumes_from_the_study_folder(monkeypatch, tmp_path, capsys) -> None:
+    """The study's stage-0 sweep, run from study/conf/sweeps at a tiny size: its cell trains and finishes; run
+    again, the sweep finds it finished and launches nothing."""
+    study = Path(__file__).parents[1] / "study" / "conf" / "sweeps" / "evidence_flow.yaml"
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")
+    tiny = ["--trainer.max_steps", "2", "--trainer.val_check_interval", "2", "--wandb", "false",
+            "--data.init_args.root", str(tmp_path / "data"), "--data.init_args.pairs", "16",
+            "--data.init_args.image_size", "[32, 96]", "--model.init_args.network.init_args.width", "0.0625"]
+    argv = ["sweep", str(study), "--runs-dir", str(tmp_path / "runs"), "--", *tiny]
+    assert main(argv) == 0
+    assert "1 cells, 0 finished, 1 to run" in capsys.readouterr().out
+    run = tmp_path / "runs" / "evidence_flow-seed0"
+    assert (run / "checkpoints" / "last.ckpt").is_file()
+
+    def no_second_run(spec: RunSpec) -> None:
+        raise AssertionError(f"{spec.name} ran again")
+
+    monkeypatch.setattr(sweep_command, "execute", no_second_run)
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "1 cells, 1 finished, 0 to run" in out and "evidence_flow-seed0" in out
