@@ -22,7 +22,7 @@ import copy
 import statistics
 import tempfile
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
@@ -33,7 +33,7 @@ from torch.utils.data import DataLoader
 
 from benchmarks.common import Result
 from dvo.lit.cli import DvoCLI, RunConfigCallback
-from dvo.lit.vo_module import VOModule
+from dvo.lit.vo_module import VOModule, fit_statistics
 
 SUITE = "train"
 ROOT = Path(__file__).resolve().parents[1]
@@ -83,14 +83,15 @@ class TimedLoader:
             yield batch
 
 
-def _build(runs_dir: Path, name: str, held: ExitStack) -> _Built:
-    """`dvo fit`'s CLI of run `name`, built; `held` holds the run's lock."""
+def _build(runs_dir: Path, name: str, held: ExitStack, extra: Sequence[str] = ()) -> _Built:
+    """`dvo fit`'s CLI of run `name` with the options `extra` after the bench's own, built; `held` holds the
+    run's lock."""
     args = [
         "fit", "--config", str(ROOT / "conf" / "demo.yaml"), "--runs_dir", str(runs_dir), "--name", name,
         "--wandb", "false", "--data.init_args.root", str(ROOT / "data" / "synthetic"),
         "--data.init_args.cache_dir", str(ROOT / "data" / "cache"), "--trainer.max_steps", str(WARMUP + STEPS),
         "--trainer.limit_val_batches", "0", "--trainer.enable_progress_bar", "false",
-        "--trainer.enable_model_summary", "false",
+        "--trainer.enable_model_summary", "false", *extra,
     ]  # fmt: skip
     return _Built(model_class=None, datamodule_class=None, subclass_mode_model=True, subclass_mode_data=True,
                   save_config_callback=RunConfigCallback, save_config_kwargs={"overwrite": True},
@@ -103,6 +104,9 @@ def _timed_span(ends: list[float]) -> float:
 
 
 def _lightning(cli: _Built, loader: Iterable[Any]) -> StepClock:
+    """`cli`'s fit on `loader` (the target statistics fitted first on the datamodule's training split, as `dvo fit`
+    fits them), timed."""
+    fit_statistics(cli.model.network.stats, cli.datamodule.sequences("train"), getattr(cli.datamodule, "skips", [1]))
     clock = StepClock()
     cli.trainer.callbacks.append(clock)
     cli.trainer.fit(cli.model, train_dataloaders=loader)

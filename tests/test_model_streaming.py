@@ -80,3 +80,15 @@ def test_short_streams(model: AdaptiveMemoryVO) -> None:
 def test_bad_window(model: AdaptiveMemoryVO) -> None:
     with pytest.raises(ConfigError):
         StreamingVO(model, window=5, stride=5)
+
+
+def test_bf16_mixed_streams_float32_poses_near_float32(model: AdaptiveMemoryVO) -> None:
+    """Under `torch.autocast(bfloat16)` (`dvo test --trainer.precision bf16-mixed`) the chained poses stay float32
+    and within bfloat16's rounding of the float32 stream."""
+    torch.manual_seed(2)
+    frames = torch.rand(17, 3, H, W)
+    reference = StreamingVO(model, window=5, stride=4).run(frames)
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        mixed = StreamingVO(model, window=5, stride=4).run(frames)
+    assert mixed.dtype == torch.float32
+    assert torch.allclose(mixed, reference, atol=0.05)

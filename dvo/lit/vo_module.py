@@ -198,6 +198,10 @@ class VOModule(L.LightningModule):
         """Fit the target statistics to the training split unless they are (a checkpoint's, or fitted before)."""
         if self.hparams["standardize"] and not bool(self.network.stats.fitted):
             datamodule = self.trainer.datamodule  # type: ignore[attr-defined]  # set by Lightning, not declared
+            if datamodule is None:
+                raise ConfigError("the target statistics are fitted on the training split of a datamodule: fit "
+                                  "with `datamodule=`, or start from a network that has them (`init_from`, a "
+                                  "checkpoint), or fit them first (`dvo.lit.vo_module.fit_statistics`)")
             fit_statistics(self.network.stats, datamodule.sequences("train"), getattr(datamodule, "skips", [1]))
 
     def on_validation_start(self) -> None:

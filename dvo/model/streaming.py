@@ -115,7 +115,8 @@ class StreamingVO:
         out = self.model.forward_features(self._X[steps][None], thresholds=self.thresholds)
         T_w_a = self._T_w[a % self.window].to(out.abs_poses.device)
         new = torch.arange(self._emitted, a + length)
-        T_w = (T_w_a @ out.abs_poses[0, new - a]).cpu()
+        with torch.autocast(device_type=T_w_a.device.type, enabled=False):  # composed in float32 under bf16-mixed
+            T_w = (T_w_a @ out.abs_poses[0, new - a].float()).cpu()
         self._T_w[new % self.window] = T_w
         if self.on_window is not None:
             self.on_window(a, range(self._emitted, a + length), out)
