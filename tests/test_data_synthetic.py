@@ -109,16 +109,20 @@ def test_car_motion_is_kitti_like():
     assert np.abs(poses[:, 1, 3]).max() < 1e-9  # the camera stays at its height (y down)
 
 
-def test_quick_hand_held_motion_turns_at_fr1_rpy_pace():
-    """`handheld-quick` draws its sequences about twice as quick as `handheld-varied` (median yaw per frame),
-    with fr1/rpy's 2.1 degrees per frame inside the spread of its sequences."""
-    def yaw_per_frame(motion):
-        return [np.degrees(np.abs(frame_motion(motion(300, np.random.default_rng(s))[0])[1])).mean()
-                for s in range(20)]
+def test_quick_hand_held_motions_turn_at_fr1_rpy_pace():
+    """`handheld-quick` and `handheld-turns` draw their sequences about twice as quick as `handheld-varied`
+    (median yaw per frame), with fr1/rpy's 2.1 degrees per frame inside the spread of their sequences;
+    `handheld-turns` translates no faster than `handheld-varied`, `handheld-quick` faster."""
+    def motion(name):  # (median yaw deg per frame, max of the sequences', median speed m per frame) of 20 draws
+        steps = [frame_motion(MOTIONS[name][0](300, np.random.default_rng(s))[0]) for s in range(20)]
+        yaw = [np.degrees(np.abs(angle)).mean() for _, angle in steps]
+        return np.median(yaw), min(yaw), max(yaw), np.median([speed.mean() for speed, _ in steps])
 
-    varied, quick = yaw_per_frame(MOTIONS["handheld-varied"][0]), yaw_per_frame(MOTIONS["handheld-quick"][0])
-    assert np.median(quick) > 1.7 * np.median(varied)
-    assert min(quick) < 2.1 < max(quick) and max(varied) < 2.1
+    varied, quick, turns = motion("handheld-varied"), motion("handheld-quick"), motion("handheld-turns")
+    for drawn in (quick, turns):
+        assert drawn[0] > 1.7 * varied[0] and drawn[1] < 2.1 < drawn[2]
+    assert varied[2] < 2.1
+    assert turns[3] < varied[3] < quick[3]
 
 
 @pytest.mark.parametrize(("layout", "motion"), [("kitti", "car"), ("tum", "handheld")])

@@ -94,15 +94,23 @@ QUICK_PACE = (1.5, 6.0)  # and of `handheld-quick`'s: 42-170 deg/s, about fr1/rp
 REACH = (0.1, 0.6)  # and of its reach: 0.05-0.4 m/s of translation, as TUM's hand-held sequences
 
 
-def varied_handheld_motion(n: int, rng: np.random.Generator,
-                           pace_range: tuple[float, float] = PACE) -> tuple[np.ndarray, np.ndarray]:
+def varied_handheld_motion(n: int, rng: np.random.Generator, pace_range: tuple[float, float] = PACE,
+                           steady_translation: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """`handheld_motion` at a pace and reach drawn per sequence (log-uniform in `pace_range`, `REACH`): from the
-    slow sweeps of TUM's fr2/desk (6 deg/s, 0.2 m/s) to the quick turns of fr1/rpy (50 deg/s, 0.06 m/s)."""
+    slow sweeps of TUM's fr2/desk (6 deg/s, 0.2 m/s) to the quick turns of fr1/rpy (50 deg/s, 0.06 m/s).
+
+    `steady_translation`: the reach divided by the pace, so that a quicker pace turns faster but translates at the
+    speeds of pace 1 (fr1/rpy turns at 63 deg/s and moves 0.06 m/s)."""
     pace = float(np.exp(rng.uniform(*np.log(pace_range))))
     reach = float(np.exp(rng.uniform(*np.log(REACH))))
-    return handheld_motion(n, rng, pace, reach)
+    return handheld_motion(n, rng, pace, reach / pace if steady_translation else reach)
 
 
 def quick_handheld_motion(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """`varied_handheld_motion` at a pace drawn in `QUICK_PACE` (the probe of study/real-footage/README.md)."""
     return varied_handheld_motion(n, rng, QUICK_PACE)
+
+
+def quick_turns_motion(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """`quick_handheld_motion`'s turns with the translation speeds of pace 1 (`steady_translation`)."""
+    return varied_handheld_motion(n, rng, QUICK_PACE, steady_translation=True)

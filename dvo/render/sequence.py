@@ -11,7 +11,13 @@ import torch
 
 from dvo.errors import ConfigError
 from dvo.render.camera import default_intrinsics, render, to_uint8
-from dvo.render.motions import car_motion, handheld_motion, quick_handheld_motion, varied_handheld_motion
+from dvo.render.motions import (
+    car_motion,
+    handheld_motion,
+    quick_handheld_motion,
+    quick_turns_motion,
+    varied_handheld_motion,
+)
 from dvo.render.scenes import Scene, room_scene, street_scene
 from dvo.render.streets import road_scene
 
@@ -23,7 +29,8 @@ MOTIONS = {"car": (car_motion, street_scene, KITTI_FOCAL_RATIO),
            "road": (car_motion, road_scene, KITTI_FOCAL_RATIO),  # the car in a street as KITTI's (`streets`)
            "handheld": (handheld_motion, room_scene, TUM_FOCAL_RATIO),
            "handheld-varied": (varied_handheld_motion, room_scene, TUM_FOCAL_RATIO),  # the pace drawn too
-           "handheld-quick": (quick_handheld_motion, room_scene, TUM_FOCAL_RATIO)}  # drawn 3x quicker
+           "handheld-quick": (quick_handheld_motion, room_scene, TUM_FOCAL_RATIO),  # drawn 3x quicker
+           "handheld-turns": (quick_turns_motion, room_scene, TUM_FOCAL_RATIO)}  # that, translating as handheld
 
 
 @dataclass

@@ -77,7 +77,8 @@ class SyntheticDataModule(VODataModule):
         root: parent folder of the generated datasets.
         layout: "kitti" or "tum" (also the `dataset` name the samples carry).
         motion: a renderer motion (`dvo.render.MOTIONS`): "car", "road" (KITTI-like streets), "handheld",
-            "handheld-varied" (pace and reach drawn per sequence) or "handheld-quick" (that, about 3x quicker).
+            "handheld-varied" (pace and reach drawn per sequence), "handheld-quick" (that, about 3x quicker) or
+            "handheld-turns" (handheld-quick's turns, handheld's translation speeds).
         sequences: number of sequences generated.
         frames: frames per sequence.
         seed: generation seed.
