@@ -6,8 +6,9 @@ two precisions alternating which goes first in each repeat; steps/s as medians, 
 per-repeat ratios.
 
 * `demo`: the demo preset as it trains (width 1/8, 64x192, T = 11, batch 4), 1 thread.
-* `paper`: the paper's network width (1) at 192x640 on the demo's frames resized, T = 3, batch 2 (the heads' batch norm needs two), every thread
-  (a T = 11, batch 2 step takes 2 minutes on 1 thread here: too long to repeat).
+* `paper`: the paper's network width (1) at 192x640 on the demo's frames resized, T = 3, batch 2 (the heads'
+  batch norm needs two), every thread (a T = 11, batch 2 step takes 2 minutes on 1 thread here: too long to
+  repeat).
 
 Accuracy after equal steps: the shipped demo network (`weights/kitti-synthetic.ckpt`) trained on for
 `TUNE_STEPS` more steps of the demo's training split in each precision (the same batches, seed 0), then tested on the

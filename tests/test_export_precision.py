@@ -13,7 +13,7 @@ from dvo.errors import ConfigError
 from dvo.export import ExportMetadata, load_exported
 from dvo.export import precision as precision_module
 from dvo.export.checkpoint import split_readers
-from dvo.export.quantize import INT8_FLOAT_LAYERS, layer_of
+from dvo.export.quantize import layer_of
 from dvo.inference import load_network
 from dvo.trajectory import read_kitti
 
@@ -25,6 +25,7 @@ FORMAT = {".onnx": "onnx", ".pt2": "torch-export"}
 TOLERANCE = {"fp32": (1e-5, 1e-6), "bf16": (1e-5, 1e-4), "int8": (1e-5, 1e-4)}
 WINDOWS = 4  # calibration windows of int8
 SEQUENCE = "02"  # the tiny data's held-out sequence
+FLOAT_LAYERS = ["network.encoder.conv1"]  # int8's convolutions kept float32 (by default none)
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +37,7 @@ def programs(tiny_run: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[s
         for name, path in paths.items():
             argv = ["export", "--ckpt", str(tiny_run), "--format", FORMAT[path.suffix], "--out", str(path),
                     "--precision", name, "--calibration-windows", str(WINDOWS)]
-            assert dvo(argv) == 0
+            assert dvo(argv + (["--float-layers", *FLOAT_LAYERS] if name == "int8" else [])) == 0
     return paths
 
 
@@ -95,7 +96,7 @@ def test_the_records_state_precision_calibration_and_camera(programs: dict[str, 
     assert calibration["split"] == "train" and calibration["data"].endswith("SyntheticDataModule")
     assert calibration["windows"] == WINDOWS and calibration["frames"] == WINDOWS * 5
     assert set(calibration["sequences"]) <= {"00", "01"}  # the training split; 02 is held out
-    assert calibration["float_layers"] == list(INT8_FLOAT_LAYERS)
+    assert calibration["float_layers"] == FLOAT_LAYERS
 
 
 def test_int8_keeps_the_float_layers_in_float32(programs: dict[str, Path]) -> None:

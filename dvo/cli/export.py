@@ -39,7 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"int8: windows of the training split it is calibrated on ({CALIBRATION_WINDOWS})")
     parser.add_argument("--float-layers", nargs="*", metavar="MODULE",
                         help="int8: the network's modules whose convolutions stay float32, by name or prefix "
-                             f"(default: {' '.join(INT8_FLOAT_LAYERS) or 'none'}; none: all int8)")
+                             f"(default: {' '.join(INT8_FLOAT_LAYERS) or 'none, all int8'})")
     parser.add_argument("--data-root", type=Path,
                         help="int8: the run's data root (data.init_args.root; for rendered data also the rendered "
                              "dataset's folder), where the training split is (default: the run's, from here)")

@@ -35,9 +35,10 @@ CALIBRATION_WINDOWS = 16  # default of `dvo export --calibration-windows`
 # 1e-2 from orthonormal, measured); the heads' linear layers, attention, gates' nonlinearities stay float32.
 QUANTIZED_OPS = ("Conv",)
 CALIBRATION_METHOD = "MinMax"
-# convolutions kept float32 by default (`dvo export --float-layers`): the layers whose int8 costs the most accuracy,
-# measured per layer on the demo network (docs/prediction.md, "Precisions, measured")
-INT8_FLOAT_LAYERS: tuple[str, ...] = ("network.encoder.conv1",)
+# convolutions kept float32 by default (`dvo export --float-layers`): none. Measured per layer on the demo network
+# (docs/prediction.md, "Precisions, measured"), no single convolution carries int8's error: kept float32 alone,
+# each leaves t_rel 0.16-0.56 points above float32's (the spread of int8's rounding), the whole encoder 0.03
+INT8_FLOAT_LAYERS: tuple[str, ...] = ()
 
 
 def spread_windows(lengths: Sequence[int], window: int, count: int) -> list[tuple[int, int]]:
