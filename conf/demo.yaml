@@ -9,9 +9,16 @@
 # consecutive Refining poses); the pretrained tensors learn at 0.3 x lr.
 # Memory: thresholds scaled to the synthetic car's motion (the paper's would store nearly every state), so
 # that Remembering keeps about half of them, in 5 slots (docs/model.md, "A memory that selects").
+# Real footage (study/real-footage/README.md): the encoder normalises each frame's local contrast
+# (`input_norm: local`, all three stages) and the augmentation adds gamma and sensor noise; on the real
+# KITTI 06 sample they took the speed error from x1.21 to x1.09 and its spread from 25 % to 12 %.
 seed_everything: 0
 trainer: trainer/cpu_demo.yaml
-model: model/demo.yaml
+model:
+  base: model/demo.yaml
+  init_args:
+    network: {init_args: {input_norm: local}}
+    augmentation: {init_args: {gamma: 0.7, noise: 0.03}}
 data: data/synthetic_kitti.yaml
 monitor: val/t_rel
 save_every_n_steps: 200

@@ -307,24 +307,35 @@ def test_the_tum_synthetic_presets():
                                                           "conf/stages/tum_synthetic_flow.yaml"))
     data, pair_data, flow_data = (c["data"]["init_args"] for c in (final, pairs, flow))
     assert (data["layout"], data["motion"], data["image_size"], data["frame_step"]) == (
-        "tum", "handheld-varied", [96, 128], 1)
+        "tum", "handheld-turns", [96, 128], 1)
     assert {k: v for k, v in pair_data.items() if k not in ("seq_len", "stride", "batch_size")} == {
         k: v for k, v in data.items() if k not in ("seq_len", "stride", "batch_size")}
-    assert (flow_data["motion"], flow_data["image_size"]) == ("handheld-varied", [96, 128])
+    assert (flow_data["motion"], flow_data["image_size"]) == ("handheld-turns", [96, 128])
     assert flow_data["seed"] != data["seed"]
     network = final["model"]["init_args"]["network"]["init_args"]
     assert (network["mode"], network["theta_rot"], network["theta_trans"]) == ("full", 0.03, 0.05)
     assert final["monitor"] == pairs["monitor"] == "val/rpe_trans"
 
 
-@pytest.mark.parametrize(("probe", "stage"), [("study/conf/real_footage/demo_photometric.yaml", "conf/demo.yaml"),
-                                              ("study/conf/real_footage/pairs_photometric.yaml",
-                                               "conf/stages/demo_pairs.yaml")])
-def test_a_real_footage_probe_is_its_demo_stage_but_for_its_one_change(probe, stage):
-    """study/real-footage/README.md: a probe changes one thing (here the photometric augmentation's gamma and
-    noise), everything else resolves as the demo's stage."""
+@pytest.mark.parametrize(("stage", "photometric"), [("conf/demo.yaml", True), ("conf/stages/demo_pairs.yaml", True),
+                                                   ("conf/stages/demo_flow.yaml", False)])
+def test_the_demo_stages_carry_the_real_footage_recipe(stage, photometric, tmp_path):
+    """The demo's stages are their model files but for the real-footage recipe the shipped KITTI network was
+    trained with (study/real-footage/README.md): local contrast normalisation in the encoder, in stages 1 and 2
+    gamma and sensor noise in the augmentation; nothing else of the model changes."""
+    folder = ROOT / Path(stage).parent
+
+    def absolute(value: Any) -> Any:  # the stage's file names, from its folder
+        if isinstance(value, dict):
+            return {key: absolute(sub) for key, sub in value.items()}
+        return str(folder / value) if isinstance(value, str) and value.endswith(".yaml") else value
+
+    written = absolute(raw(stage))
+    plain = tmp_path / "plain.yaml"  # the stage with its model file as it is
+    plain.write_text(yaml.safe_dump({**written, "model": written["model"]["base"]}))
     augmentation = "model.init_args.augmentation.init_args"
-    changed = {f"{augmentation}.gamma": 0.7, f"{augmentation}.noise": 0.03}
-    ours, demo = leaves(resolved(*configs(probe))), leaves(resolved(*configs(stage)))
-    assert {k: v for k, v in ours.items() if ours[k] != demo.get(k)} == changed
-    assert ours.keys() == demo.keys()
+    changed = {"model.init_args.network.init_args.input_norm": "local"}
+    changed |= {f"{augmentation}.gamma": 0.7, f"{augmentation}.noise": 0.03} if photometric else {}
+    ours = leaves(resolved(*configs(stage)))
+    base = leaves(resolved("--config", str(plain)))
+    assert {k: v for k, v in ours.items() if ours[k] != base.get(k)} == changed

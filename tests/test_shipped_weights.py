@@ -15,7 +15,7 @@ ROOT = Path(__file__).parents[1]
 README = ROOT / "weights" / "README.md"
 CAMERA_SIZE = {"kitti": [64, 192], "tum": [96, 128]}
 # weights/README.md, "How far from real footage": the trained rows (speed x truth, total turn deg, rotation x truth)
-STATED = {"kitti": (1.21, -1.3, 1.62), "tum": (1.48, -110.6, 1.35)}
+STATED = {"kitti": (1.09, -3.3, 1.45), "tum": (0.12, -76.1, 1.25)}
 
 
 @pytest.mark.parametrize("layout", WEIGHTS)

@@ -13,6 +13,6 @@ data:
   init_args:
     image_size: [96, 128]
     seed: 120
-    motion: handheld-varied
+    motion: handheld-turns
 monitor: val/epe
 save_every_n_steps: 500
