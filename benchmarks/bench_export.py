@@ -48,7 +48,7 @@ from benchmarks.common import Result
 from dvo.core.motion import frame_motion
 from dvo.core.poses import relative_poses
 from dvo.core.trajectory import Trajectory
-from dvo.data.sequence import SequenceReader
+from dvo.data.sequence import Sequence, SequenceReader
 from dvo.evaluation import evaluate_kitti_sequences
 from dvo.export.checkpoint import export_checkpoint, split_readers
 from dvo.export.metadata import FORMAT_VERSION, ExportMetadata
@@ -63,7 +63,7 @@ from dvo.export.quantize import (
     write_int8,
 )
 from dvo.export.runtime import load_exported
-from dvo.inference import load_network, predict_reader
+from dvo.inference import LoadedNetwork, load_network, predict_reader
 from dvo.model import AdaptiveMemoryVO
 from dvo.real_footage import REAL_DATA, REAL_SAMPLES
 from dvo.report import relative_to_first
@@ -195,7 +195,7 @@ def _step_difference(poses: np.ndarray, reference: np.ndarray) -> tuple[float, f
 
 
 def _accuracy(program: LoadedProgram, tests: list[SequenceReader],
-              sample: SequenceReader | None) -> tuple[dict[str, float], np.ndarray | None]:
+              sample: Sequence | None) -> tuple[dict[str, float], np.ndarray | None]:
     """`program`'s KITTI figures (`ACCURACY`, the Avg of the rendered `tests`) and its (N, 4, 4) poses of the real
     `sample`, predicted as `dvo predict-seq` predicts."""
     pairs = {}
@@ -208,16 +208,25 @@ def _accuracy(program: LoadedProgram, tests: list[SequenceReader],
     return {key: float(scores[key]) for key in ACCURACY}, real
 
 
-def _precisions() -> list[Result]:
+def _demo_inputs(run: str) -> tuple[LoadedNetwork, Path, list[SequenceReader], Sequence | None] | None:
+    """The shipped demo network, its data root (`DATA_ENV`), its rendered test sequences and the real KITTI 06
+    sample (None without ../shared/data); None, said, without the weights or the data."""
     data_root = Path(os.environ.get(DATA_ENV, ROOT / "data" / "synthetic"))
     real = (ROOT / REAL_DATA).resolve()
     if not DEMO_WEIGHTS.is_file() or not data_root.is_dir():
-        print(f"export precision: skipped ({DEMO_WEIGHTS} or the demo's data {data_root} ({DATA_ENV}) missing)")
-        return []
+        print(f"export {run}: skipped ({DEMO_WEIGHTS} or the demo's data {data_root} ({DATA_ENV}) missing)")
+        return None
     network = load_network(DEMO_WEIGHTS)
     tests, _ = split_readers(network, "test", root=data_root)
+    return network, data_root, tests, REAL_SAMPLES[0].read(real) if real.is_dir() else None
+
+
+def _precisions() -> list[Result]:
+    inputs = _demo_inputs("precision")
+    if inputs is None:
+        return []
+    _, data_root, tests, sample = inputs
     kitti = REAL_SAMPLES[0]
-    sample = kitti.read(real) if real.is_dir() else None
     threads = torch.get_num_threads()
     note = f"{DEMO_WEIGHTS.name}, 64x192, T=11, CPU, {threads} threads"
     results = []
@@ -277,15 +286,11 @@ def _int8_layers() -> list[Result]:
     """Per-layer sensitivity of int8: the demo network quantised with no convolution kept float32, then with each
     convolution module (and each of encoder, tracking, refining) kept float32 alone; figures beside fp32 ONNX.
     One calibration (ONNX Runtime's cache) serves every variant."""
-    data_root = Path(os.environ.get(DATA_ENV, ROOT / "data" / "synthetic"))
-    real = (ROOT / REAL_DATA).resolve()
-    if not DEMO_WEIGHTS.is_file() or not data_root.is_dir():
-        print(f"export int8-layers: skipped ({DEMO_WEIGHTS} or the demo's data {data_root} ({DATA_ENV}) missing)")
+    inputs = _demo_inputs("int8-layers")
+    if inputs is None:
         return []
-    network = load_network(DEMO_WEIGHTS)
-    tests, _ = split_readers(network, "test", root=data_root)
+    network, data_root, tests, sample = inputs
     kitti = REAL_SAMPLES[0]
-    sample = kitti.read(real) if real.is_dir() else None
     note = f"{DEMO_WEIGHTS.name}, 64x192, T=11, Avg of the rendered test sequences {' '.join(r.name for r in tests)}"
     results = []
     with tempfile.TemporaryDirectory() as folder:

@@ -32,7 +32,7 @@ import torch
 from torch.utils.data import DataLoader
 
 from benchmarks.common import Result
-from dvo.lit.cli import DvoCLI, RunConfigCallback
+from dvo.lit.cli import CLI_OPTIONS, DvoCLI
 from dvo.lit.vo_module import VOModule, fit_statistics
 
 SUITE = "train"
@@ -93,9 +93,7 @@ def _build(runs_dir: Path, name: str, held: ExitStack, extra: Sequence[str] = ()
         "--trainer.limit_val_batches", "0", "--trainer.enable_progress_bar", "false",
         "--trainer.enable_model_summary", "false", *extra,
     ]  # fmt: skip
-    return _Built(model_class=None, datamodule_class=None, subclass_mode_model=True, subclass_mode_data=True,
-                  save_config_callback=RunConfigCallback, save_config_kwargs={"overwrite": True},
-                  auto_configure_optimizers=False, args=args, held=held)
+    return _Built(**CLI_OPTIONS, args=args, held=held)
 
 
 def _timed_span(ends: list[float]) -> float:

@@ -224,22 +224,24 @@ def _end_wandb_run(exc_type: type[BaseException] | None, *_: object) -> None:
 TERMINATED_STATUS = 128 + 15
 
 
+# how the Lightning subcommands build their DvoCLI (also benchmarks/bench_train.py's trainer)
+CLI_OPTIONS: dict[str, Any] = {
+    "model_class": None,
+    "datamodule_class": None,
+    "subclass_mode_model": True,
+    "subclass_mode_data": True,
+    "save_config_callback": RunConfigCallback,
+    "save_config_kwargs": {"overwrite": True},
+    "auto_configure_optimizers": False,
+    "parser_kwargs": {"parser_mode": PARSER_MODE},  # presets composed by override (dvo.lit.presets)
+}
+
+
 def lightning_main(argv: list[str]) -> int:
     """Entry point of the Lightning subcommands; `argv` starts with the subcommand."""
     try:
         with ExitStack() as held, quiet():  # Lightning's notes on dvo's choices, this call only
-            DvoCLI(
-                model_class=None,
-                datamodule_class=None,
-                subclass_mode_model=True,
-                subclass_mode_data=True,
-                save_config_callback=RunConfigCallback,
-                save_config_kwargs={"overwrite": True},
-                auto_configure_optimizers=False,
-                parser_kwargs={"parser_mode": PARSER_MODE},  # presets composed by override (dvo.lit.presets)
-                args=argv,
-                held=held,
-            )
+            DvoCLI(**CLI_OPTIONS, args=argv, held=held)
     except SIGTERMException:
         print("dvo: stopped by SIGTERM; the same command resumes from the run's last.ckpt", file=sys.stderr)
         return TERMINATED_STATUS
