@@ -11,11 +11,11 @@ per-repeat ratios.
   repeat).
 
 Accuracy after equal steps: the shipped demo network (`weights/kitti-synthetic.ckpt`) trained on for
-`TUNE_STEPS` more steps of the demo's training split in each precision (the same batches, seed 0), then tested on the
-demo's held-out sequences 40-43 (`trainer.test`: t_rel, speed and yaw-rate correlation). bf16-mixed runs the
-encoder, ConvLSTMs, attention and heads under `torch.autocast(bfloat16)`; the SE(3) maps, the losses and the
-optimiser stay float32 (`dvo.model.network`, `VOModule.model_step`). The CPU's bfloat16 support is stated with
-the figures (`dvo.export.precision`: native with AVX512_BF16 or AMX, else emulated).
+`TUNE_STEPS` more steps of the demo's training split at `TUNE_LR` in each precision (the same batches, seed 0),
+then tested on the demo's held-out sequences 40-43 (`trainer.test`: t_rel, speed and yaw-rate correlation).
+bf16-mixed runs the encoder, ConvLSTMs, attention and heads under `torch.autocast(bfloat16)`; the SE(3) maps, the
+losses and the optimiser stay float32 (`dvo.model.network`, `VOModule.model_step`). The CPU's bfloat16 support
+is stated with the figures (`dvo.export.precision`: native with AVX512_BF16 or AMX, else emulated).
 """
 
 from __future__ import annotations
@@ -44,6 +44,7 @@ SIZES: dict[str, tuple[float, tuple[int, int] | None, int, int, int, int, int, i
 }
 WEIGHTS = ROOT / "weights" / "kitti-synthetic.ckpt"
 TUNE_STEPS = 60
+TUNE_LR = 1e-4  # a tenth of the demo's: at its full rate 60 steps un-train the network (t_rel 7.5 -> 24 %, both)
 FIGURES = ("t_rel", "speed_corr", "yaw_corr")
 
 
@@ -113,11 +114,13 @@ def _accuracy(runs_dir: Path, held: ExitStack) -> list[Result]:
     figures: dict[str, dict[str, float]] = {}
     for precision in PRECISIONS:  # each build seeds 0: the same batches, in the same order, the same augmentation
         cli = _build(runs_dir, f"tune-{precision}", held,
-                     [*_options(precision, width, frames, TUNE_STEPS), "--model.init_args.init_from", str(WEIGHTS)])
+                     [*_options(precision, width, frames, TUNE_STEPS), "--model.init_args.init_from", str(WEIGHTS),
+                      "--model.init_args.lr", str(TUNE_LR)])
         cli.trainer.fit(cli.model, datamodule=cli.datamodule)
         tested = cli.trainer.test(cli.model, datamodule=cli.datamodule, verbose=False)[0]
         figures[precision] = {key: float(tested[f"test/{key}"]) for key in FIGURES}
-    note = (f"{WEIGHTS.name} trained on {TUNE_STEPS} steps of the demo's training split (the same batches, seed 0), "
+    note = (f"{WEIGHTS.name} trained on {TUNE_STEPS} steps of the demo's training split at lr {TUNE_LR:g} (the same "
+            "batches, seed 0), "
             "then tested on its held-out sequences; " + _bf16_support())
     units = {"t_rel": "%", "speed_corr": "corr", "yaw_corr": "corr"}
     return [Result(SUITE, f"demo {precision} after {TUNE_STEPS} steps {key}", value, units[key], note)
