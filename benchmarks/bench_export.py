@@ -19,9 +19,10 @@ Precisions (`dvo export --precision`, docs/prediction.md "Precisions, measured")
   speed and yaw-rate correlation (Avg of the sequences), KITTI 06's mean per-frame speed and the mean absolute
   per-frame difference from fp32 (speed, and the step's translation vector) in metres; then frames/s of each
   program on one window of real frames, interleaved repeats. Without the weights or the data it is skipped.
-* `int8-layers`: the per-layer sensitivity of int8: the demo network quantised with no convolution kept float32,
-  then with each convolution module (and each of encoder, tracking, refining) kept float32 alone; each
-  variant's t_rel, speed and yaw-rate correlation minus fp32's, and KITTI 06's mean |speed - fp32|.
+* `int8-layers`: the calibration methods and the per-layer sensitivity of int8: the demo network with every
+  convolution int8 by each calibration method, then (by the default method) with each convolution module (and
+  each of encoder, tracking, refining) kept float32 alone; each variant's t_rel, speed and yaw-rate correlation
+  minus fp32's, and KITTI 06's mean |speed - fp32|.
 * `paper-int8`: the paper-width network (width 1, 1280x384, T = 11, random weights) as fp32 and int8 ONNX
   (calibrated on one window of random frames: the speed does not depend on the ranges), interleaved windows.
 
@@ -56,8 +57,11 @@ from dvo.export.precision import BF16_FLAGS, cpu_flags
 from dvo.export.predict import LoadedProgram, load_program
 from dvo.export.program import ExportFormat, WindowStep, write_program
 from dvo.export.quantize import (
+    CALIBRATION_METHOD,
+    CALIBRATION_METHODS,
     CALIBRATION_WINDOWS,
     CalibrationWindows,
+    calibration_method,
     quantize_onnx,
     step_convolutions,
     write_int8,
@@ -283,9 +287,9 @@ def _value(results: list[Result], name: str) -> float:
 
 
 def _int8_layers() -> list[Result]:
-    """Per-layer sensitivity of int8: the demo network quantised with no convolution kept float32, then with each
-    convolution module (and each of encoder, tracking, refining) kept float32 alone; figures beside fp32 ONNX.
-    One calibration (ONNX Runtime's cache) serves every variant."""
+    """Per-layer sensitivity of int8: the demo network quantised with every convolution int8 by each calibration
+    method, then, by the default method, with each convolution module (and each of encoder, tracking, refining)
+    kept float32 alone; figures beside fp32 ONNX. One calibration (ONNX Runtime's cache) serves the layer variants."""
     inputs = _demo_inputs("int8-layers")
     if inputs is None:
         return []
@@ -299,20 +303,22 @@ def _int8_layers() -> list[Result]:
         calibration = CalibrationWindows(*split_readers(network, "train", root=data_root), metadata.window,
                                          CALIBRATION_WINDOWS)
         convolutions = list(step_convolutions(step))
-        groups = [("none", ())] + [(name, (name,)) for name in convolutions]
-        groups += [(name, (name,)) for name in ("network.encoder", "network.tracking", "network.refining")]
+        variants: list[tuple[str, str, tuple[str, ...]]] = [(f"int8 {m}", m, ()) for m in CALIBRATION_METHODS]
+        variants += [(f"int8 float {name}", CALIBRATION_METHOD, (name,))
+                     for name in [*convolutions, "network.encoder", "network.tracking", "network.refining"]]
         cache = Path(folder) / "calibration.json"
-        for label, kept in groups:
-            int8_metadata = dataclasses.replace(metadata, precision="int8",
-                                                calibration={**calibration.record, "float_layers": list(kept)})
-            path = quantize_onnx(fp32, Path(folder) / "int8.onnx", calibration, int8_metadata, kept, cache)
+        for label, method, kept in variants:
+            record = {**calibration.record, **calibration_method(method), "float_layers": list(kept)}
+            int8_metadata = dataclasses.replace(metadata, precision="int8", calibration=record)
+            path = quantize_onnx(fp32, Path(folder) / "int8.onnx", calibration, int8_metadata, kept,
+                                 cache if kept else None, method)
             scores, real_poses = _accuracy(load_program(path), tests, sample)
-            where = f"{note}; float32: {label}"
-            results += [Result(SUITE, f"int8 float {label} {key} - fp32", scores[key] - reference[key], UNITS[key],
-                               where) for key in ("t_rel", "speed_corr", "yaw_corr")]
+            where = f"{note}; calibration {method}"
+            results += [Result(SUITE, f"{label} {key} - fp32", scores[key] - reference[key], UNITS[key], where)
+                        for key in ("t_rel", "speed_corr", "yaw_corr")]
             if real_poses is not None and reference_real is not None:
                 speed, _ = _step_difference(real_poses, reference_real)
-                results.append(Result(SUITE, f"int8 float {label} {kitti.key} |speed - fp32|", speed, "m/frame",
+                results.append(Result(SUITE, f"{label} {kitti.key} |speed - fp32|", speed, "m/frame",
                                       f"{where}; real {kitti.key}, mean over frames"))
     return results
 

@@ -95,6 +95,7 @@ def test_the_records_state_precision_calibration_and_camera(programs: dict[str, 
     assert calibration is not None
     assert calibration["split"] == "train" and calibration["data"].endswith("SyntheticDataModule")
     assert calibration["windows"] == WINDOWS and calibration["frames"] == WINDOWS * 5
+    assert (calibration["method"], calibration["percentile"]) == ("Percentile", 99.9)  # the default ranges
     assert set(calibration["sequences"]) <= {"00", "01"}  # the training split; 02 is held out
     assert calibration["float_layers"] == FLOAT_LAYERS
 
@@ -153,6 +154,8 @@ def test_refused_precisions_are_one_line(tiny_run: Path, tmp_path: Path, monkeyp
                     "--data-root is read by --precision int8, not fp32", capsys)
     _one_line_error([*export("onnx", "int8", "x.onnx"), "--data-root", str(tmp_path / "none")],
                     "no such folder", capsys)
+    _one_line_error([*export("onnx", "fp32", "x.onnx"), "--calibration-method", "minmax"],
+                    "--calibration-method is read by --precision int8, not fp32", capsys)
     _one_line_error([*export("onnx", "int8", "x.onnx"), "--float-layers", "network.nothing"],
                     "--float-layers network.nothing: no convolution of the network", capsys)
     assert not list(tmp_path.iterdir())

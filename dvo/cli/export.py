@@ -2,7 +2,7 @@
 
     dvo export --ckpt RUN_OR_CKPT --format torch-export|onnx --out FILE [--config CONFIG] [--size HxW]
                [--seq-len T] [--dataset NAME] [--precision fp32|bf16|int8] [--calibration-windows N]
-               [--data-root DIR] [--float-layers [MODULE ...]]
+               [--data-root DIR] [--float-layers [MODULE ...]] [--calibration-method percentile|minmax|entropy]
 
 The network is rebuilt as `dvo predict-seq` rebuilds it and exported as its window step
 (`dvo.export.checkpoint`): T uint8 frames in, their T poses relative to the first out, with the target
@@ -22,7 +22,13 @@ from dvo.cli.arguments import parse_size, positive_int
 from dvo.export.checkpoint import check_export, export_checkpoint
 from dvo.export.precision import Precision
 from dvo.export.program import ExportFormat
-from dvo.export.quantize import CALIBRATION_WINDOWS, INT8_FLOAT_LAYERS
+from dvo.export.quantize import (
+    CALIBRATION_METHOD,
+    CALIBRATION_METHODS,
+    CALIBRATION_PERCENTILE,
+    CALIBRATION_WINDOWS,
+    INT8_FLOAT_LAYERS,
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -40,6 +46,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--float-layers", nargs="*", metavar="MODULE",
                         help="int8: the network's modules whose convolutions stay float32, by name or prefix "
                              f"(default: {' '.join(INT8_FLOAT_LAYERS) or 'none, all int8'})")
+    parser.add_argument("--calibration-method", choices=list(CALIBRATION_METHODS),
+                        help=f"int8: the activation ranges (default {CALIBRATION_METHOD}: the "
+                             f"{CALIBRATION_PERCENTILE:g}th percentile of the calibration windows)")
     parser.add_argument("--data-root", type=Path,
                         help="int8: the run's data root (data.init_args.root; for rendered data also the rendered "
                              "dataset's folder), where the training split is (default: the run's, from here)")
@@ -48,7 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     path, metadata, step = export_checkpoint(args.ckpt, args.format, args.out, args.config, args.size, args.seq_len,
                                              args.dataset, args.precision, args.calibration_windows,
-                                             args.data_root, args.float_layers)
+                                             args.data_root, args.float_layers, args.calibration_method)
     H, W = metadata.image_size
     calibrated = "" if metadata.calibration is None else f" calibrated on {metadata.calibration['windows']} windows,"
     print(f"{path}: {args.format} {metadata.precision},{calibrated} {metadata.mode}, windows of {metadata.window} "

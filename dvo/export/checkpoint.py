@@ -30,9 +30,11 @@ from dvo.export.metadata import FORMAT_VERSION, ExportMetadata
 from dvo.export.precision import Precision, check_precision
 from dvo.export.program import ExportFormat, WindowStep, write_program
 from dvo.export.quantize import (
+    CALIBRATION_METHOD,
     CALIBRATION_WINDOWS,
     INT8_FLOAT_LAYERS,
     CalibrationWindows,
+    calibration_method,
     float_nodes,
     step_convolutions,
     write_int8,
@@ -112,8 +114,8 @@ def export_checkpoint(ckpt: str | Path, fmt: ExportFormat | str, out: str | Path
                       size: tuple[int, int] | None = None, seq_len: int | None = None,
                       dataset: str | None = None, precision: Precision | str = Precision.FP32,
                       calibration_windows: int = CALIBRATION_WINDOWS,
-                      data_root: str | Path | None = None,
-                      float_layers: Sequence[str] | None = None) -> tuple[Path, ExportMetadata, WindowStep]:
+                      data_root: str | Path | None = None, float_layers: Sequence[str] | None = None,
+                      method: str | None = None) -> tuple[Path, ExportMetadata, WindowStep]:
     """Export a checkpoint of `dvo fit` (or its run directory).
 
     Args:
@@ -129,6 +131,8 @@ def export_checkpoint(ckpt: str | Path, fmt: ExportFormat | str, out: str | Path
         data_root: int8: the run's data root instead of its configuration's (`split_readers`).
         float_layers: int8: the modules whose convolutions stay float32 (`dvo.export.quantize.float_nodes`;
             default `INT8_FLOAT_LAYERS`), stated in the record's calibration.
+        method: int8: how the activation ranges are calibrated (`dvo.export.quantize.CALIBRATION_METHODS`;
+            default `CALIBRATION_METHOD`), stated in the record's calibration.
 
     Returns:
         the file written, its metadata and the eager float32 step it was exported from.
@@ -136,10 +140,13 @@ def export_checkpoint(ckpt: str | Path, fmt: ExportFormat | str, out: str | Path
     fmt, out, ckpt = choice(ExportFormat, fmt, "--format"), Path(out), resolve_checkpoint(ckpt)
     precision = choice(Precision, precision, "--precision")
     check_precision(precision, fmt.value)
-    for option, value in (("--data-root", data_root), ("--float-layers", float_layers)):
+    for option, value in (("--data-root", data_root), ("--float-layers", float_layers),
+                          ("--calibration-method", method)):
         if value is not None and precision is not Precision.INT8:
             raise ConfigError(f"{option} is read by --precision int8, not {precision.value}")
     float_layers = INT8_FLOAT_LAYERS if float_layers is None else tuple(float_layers)
+    method = method or CALIBRATION_METHOD
+    settings = calibration_method(method)  # an unknown method: refused before anything runs
     if calibration_windows < 1:
         raise ConfigError(f"--calibration-windows must be at least 1, got {calibration_windows}")
     if out.suffix != fmt.suffix:
@@ -164,11 +171,11 @@ def export_checkpoint(ckpt: str | Path, fmt: ExportFormat | str, out: str | Path
     metadata = ExportMetadata(format_version=FORMAT_VERSION, image_size=size, window=window, stride=window - 1,
                               mode=module.network.mode.value, thresholds=step.thresholds, source=str(ckpt),
                               dvo_version=dvo.__version__, precision=precision.value,
-                              calibration=None if calibration is None else {**calibration.record,
+                              calibration=None if calibration is None else {**calibration.record, **settings,
                                                                             "float_layers": list(float_layers)},
                               camera=None if camera is None else camera.to_dict())
     if calibration is not None:
-        return write_int8(step, metadata, out, calibration, float_layers), metadata, step
+        return write_int8(step, metadata, out, calibration, float_layers, method), metadata, step
     program = WindowStep(module.network, step.thresholds, torch.bfloat16) if precision is Precision.BF16 else step
     return write_program(program, metadata, out, fmt), metadata, step
 

@@ -2,7 +2,7 @@
 
     fp32 ONNX --(ONNX Runtime, basic graph optimisations: batch norm folded into the convolutions, constants
     folded)--> fp32 optimised --(quantize_static: QDQ, the convolutions, int8 weights per output channel,
-    uint8 activations, MinMax ranges over the calibration windows)--> int8 ONNX
+    uint8 activations, ranges of the 99.9th percentile over the calibration windows)--> int8 ONNX
 
 The activation ranges come from `CalibrationWindows`: windows of T consecutive frames of the training split,
 spread evenly over its sequences, framed as `dvo predict-seq` frames them (the network's camera or size), so
@@ -34,10 +34,16 @@ CALIBRATION_WINDOWS = 16  # default of `dvo export --calibration-windows`
 # the graph's matrix products include the SE(3) maps and the pose composition, which int8 would break (rotations
 # 1e-2 from orthonormal, measured); the heads' linear layers, attention, gates' nonlinearities stay float32.
 QUANTIZED_OPS = ("Conv",)
-CALIBRATION_METHOD = "MinMax"
-# convolutions kept float32 by default (`dvo export --float-layers`): none. Measured per layer on the demo network
-# (docs/prediction.md, "Precisions, measured"), no single convolution carries int8's error: kept float32 alone,
-# each leaves t_rel 0.16-0.56 points above float32's (the spread of int8's rounding), the whole encoder 0.03
+# `dvo export --calibration-method`: how the activation ranges are read from the calibration windows (ONNX
+# Runtime's methods). Measured on the shipped demo network (docs/prediction.md, "Precisions, measured"): the
+# ranges of the 99.9th percentile lose the least (t_rel +0.22 points, 0.027 m per frame on the real road);
+# MinMax's +0.50 and 0.058, the 99.99th percentile's +0.34 and 0.031, Entropy's as MinMax's.
+CALIBRATION_METHODS = {"percentile": "Percentile", "minmax": "MinMax", "entropy": "Entropy"}
+CALIBRATION_METHOD = "percentile"
+CALIBRATION_PERCENTILE = 99.9
+# convolutions kept float32 by default (`dvo export --float-layers`): none. Measured per layer on the shipped demo
+# network (docs/prediction.md, "Which layers int8 hurts"), no layer nor stage carries int8's error: kept float32
+# alone, each (the whole encoder too) leaves t_rel 0.36-0.59 points above float32's, none kept 0.50
 INT8_FLOAT_LAYERS: tuple[str, ...] = ()
 
 
@@ -79,7 +85,19 @@ class CalibrationWindows:
         """The calibration data as `ExportMetadata.calibration` states it."""
         names = sorted({self.readers[i].name for i, _ in self.picked})
         return {**self.source, "sequences": names, "windows": len(self.picked),
-                "frames": len(self.picked) * self.window, "method": CALIBRATION_METHOD}
+                "frames": len(self.picked) * self.window}
+
+
+def calibration_method(method: str) -> dict[str, Any]:
+    """The record of a calibration method (`CALIBRATION_METHODS`): ONNX Runtime's name, and the percentile.
+
+    Raises:
+        ConfigError: an unknown method (the message lists them).
+    """
+    if method not in CALIBRATION_METHODS:
+        raise ConfigError(f"--calibration-method {method}: choose one of {', '.join(CALIBRATION_METHODS)}")
+    percentile = {"percentile": CALIBRATION_PERCENTILE} if method == "percentile" else {}
+    return {"method": CALIBRATION_METHODS[method], **percentile}
 
 
 def _optimised(model: Path, out: Path) -> Path:
@@ -137,9 +155,11 @@ def float_nodes(layers: dict[str, list[str]], float_layers: Sequence[str]) -> li
 
 
 def quantize_onnx(fp32: Path, path: Path, calibration: Iterable[np.ndarray], metadata: ExportMetadata,
-                  float_layers: Sequence[str] = (), cache: Path | None = None) -> Path:
+                  float_layers: Sequence[str] = (), cache: Path | None = None,
+                  method: str = CALIBRATION_METHOD) -> Path:
     """Quantise the float32 program `fp32` (a file of `write_program`) to int8 at `path` (not atomically: see
-    `write_int8`), the convolutions of `float_layers` (`float_nodes`) kept float32, `metadata` inside.
+    `write_int8`), the convolutions of `float_layers` (`float_nodes`) kept float32, the activation ranges by
+    `method` (`calibration_method`), `metadata` inside.
 
     `cache`: ONNX Runtime's calibration cache (the activation ranges, JSON): read when it exists, else
     written after calibrating, so that variants of one program (other `float_layers`) calibrate once.
@@ -161,6 +181,7 @@ def quantize_onnx(fp32: Path, path: Path, calibration: Iterable[np.ndarray], met
             frames = next(self.windows, None)
             return None if frames is None else {INPUT_NAME: frames}
 
+    settings = calibration_method(method)
     root = logging.getLogger()
     level, root.level = root.level, max(root.level, logging.ERROR)  # onnxruntime advises quant_pre_process: see above
     try:
@@ -170,8 +191,9 @@ def quantize_onnx(fp32: Path, path: Path, calibration: Iterable[np.ndarray], met
             quantize_static(optimised, path, Reader(), quant_format=QuantFormat.QDQ,
                             op_types_to_quantize=list(QUANTIZED_OPS), per_channel=True,
                             activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8,
-                            calibrate_method=CalibrationMethod.MinMax, nodes_to_exclude=exclude,
-                            calibration_cache_path=cache)
+                            calibrate_method=getattr(CalibrationMethod, settings["method"]),
+                            extra_options={"CalibPercentile": settings["percentile"]} if "percentile" in settings
+                            else {}, nodes_to_exclude=exclude, calibration_cache_path=cache)
     finally:
         root.setLevel(level)
     model = onnx.load(str(path))
@@ -182,7 +204,7 @@ def quantize_onnx(fp32: Path, path: Path, calibration: Iterable[np.ndarray], met
 
 
 def write_int8(step: WindowStep, metadata: ExportMetadata, path: str | Path, calibration: Iterable[np.ndarray],
-               float_layers: Sequence[str] = ()) -> Path:
+               float_layers: Sequence[str] = (), method: str = CALIBRATION_METHOD) -> Path:
     """Export `step` as float32 ONNX, quantise it on the (T, 3, H, W) uint8 windows of `calibration`
     (`CalibrationWindows`), the convolutions of `float_layers` kept float32 (`quantize_onnx`), and write the int8
     program with `metadata` inside to `path`, atomically (the float32 and intermediate files live in a temporary
@@ -190,5 +212,5 @@ def write_int8(step: WindowStep, metadata: ExportMetadata, path: str | Path, cal
     path = Path(path)
     with tempfile.TemporaryDirectory(dir=path.parent, prefix=".dvo-int8-") as folder, replacing(path) as tmp:
         fp32 = write_program(step, metadata, Path(folder) / "fp32.onnx", ExportFormat.ONNX)
-        quantize_onnx(fp32, Path(tmp), calibration, metadata, float_layers)
+        quantize_onnx(fp32, Path(tmp), calibration, metadata, float_layers, method=method)
     return path
