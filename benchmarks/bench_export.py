@@ -24,7 +24,8 @@ Precisions (`dvo export --precision`, docs/prediction.md "Precisions, measured")
   each of encoder, tracking, refining) kept float32 alone; each variant's t_rel, speed and yaw-rate correlation
   minus fp32's, and KITTI 06's mean |speed - fp32|.
 * `paper-int8`: the paper-width network (width 1, 1280x384, T = 11, random weights) as fp32 and int8 ONNX
-  (calibrated on one window of random frames: the speed does not depend on the ranges), interleaved windows.
+  (calibrated on one window of random frames: the speed does not depend on the ranges) and bf16 `.pt2`,
+  interleaved windows.
 
 bf16 runs where the CPU multiplies bfloat16 natively (`dvo.export.precision`); elsewhere oneDNN emulates it: its
 accuracy is bf16's, its speed is not (the figure says so).
@@ -338,8 +339,14 @@ def _paper_int8() -> list[Result]:
         setup["fp32 onnx export"] = _timed(lambda: write_program(step, metadata, fp32, ExportFormat.ONNX))
         int8_metadata = dataclasses.replace(metadata, precision="int8")
         setup["int8 onnx export and calibration"] = _timed(lambda: write_int8(step, int8_metadata, int8, [frames]))
+        bf16 = Path(folder) / "bf16.pt2"
+        bf16_metadata = dataclasses.replace(metadata, precision="bf16")
+        bf16_step = WindowStep(step.network, step.thresholds, torch.bfloat16)
+        setup["bf16 .pt2 export"] = _timed(lambda: write_program(bf16_step, bf16_metadata, bf16,
+                                                                 ExportFormat.TORCH_EXPORT))
         backends = {"fp32 onnxruntime": load_exported(fp32, threads=threads),
-                    "int8 onnxruntime": load_exported(int8, threads=threads)}
+                    "int8 onnxruntime": load_exported(int8, threads=threads),
+                    "bf16 .pt2": load_exported(bf16, threads=threads)}
         outputs = {name: backend(frames) for name, backend in backends.items()}  # warm-up
         times: dict[str, list[float]] = {name: [] for name in backends}
         for _ in range(PAPER_INT8_REPEATS):
@@ -350,6 +357,8 @@ def _paper_int8() -> list[Result]:
     results = [Result(SUITE, f"paper {name}", value, "ms/frame", timing) for name, value in ms.items()]
     results.append(Result(SUITE, "paper fp32 / int8 onnxruntime time", ms["fp32 onnxruntime"] / ms["int8 onnxruntime"],
                           "ratio", timing + " (int8's speed-up)"))
+    results.append(Result(SUITE, "paper fp32 onnxruntime / bf16 .pt2 time", ms["fp32 onnxruntime"] / ms["bf16 .pt2"],
+                          "ratio", f"{timing} (bf16's speed-up; {_bf16_note()})"))
     results.append(Result(SUITE, "paper int8 max |pose - fp32| (random weights)",
                           float(np.abs(outputs["int8 onnxruntime"] - outputs["fp32 onnxruntime"]).max()), "m",
                           "one window of random frames, random weights: the program runs, not its accuracy"))

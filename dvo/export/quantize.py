@@ -35,15 +35,15 @@ CALIBRATION_WINDOWS = 16  # default of `dvo export --calibration-windows`
 # 1e-2 from orthonormal, measured); the heads' linear layers, attention, gates' nonlinearities stay float32.
 QUANTIZED_OPS = ("Conv",)
 # `dvo export --calibration-method`: how the activation ranges are read from the calibration windows (ONNX
-# Runtime's methods). Measured on the shipped demo network (docs/prediction.md, "Precisions, measured"): the
-# ranges of the 99.9th percentile lose the least (t_rel +0.22 points, 0.027 m per frame on the real road);
-# MinMax's +0.50 and 0.058, the 99.99th percentile's +0.34 and 0.031, Entropy's as MinMax's.
+# Runtime's methods). Measured on the shipped demo network (docs/prediction.md, "How the activation ranges are
+# calibrated"): the ranges of the 99.9th percentile lose the least (t_rel +0.22 points, 0.027 m per frame on the
+# real road); MinMax's +0.50 and 0.058, Entropy's as MinMax's.
 CALIBRATION_METHODS = {"percentile": "Percentile", "minmax": "MinMax", "entropy": "Entropy"}
 CALIBRATION_METHOD = "percentile"
 CALIBRATION_PERCENTILE = 99.9
 # convolutions kept float32 by default (`dvo export --float-layers`): none. Measured per layer on the shipped demo
-# network (docs/prediction.md, "Which layers int8 hurts"), no layer nor stage carries int8's error: kept float32
-# alone, each (the whole encoder too) leaves t_rel 0.36-0.59 points above float32's, none kept 0.50
+# network with percentile ranges (docs/prediction.md, "How the activation ranges are calibrated"), no layer carries
+# what int8 loses: keeping one float32 moves t_rel about as much as its rounding noise
 INT8_FLOAT_LAYERS: tuple[str, ...] = ()
 
 
