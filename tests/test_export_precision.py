@@ -110,6 +110,17 @@ def test_int8_keeps_the_float_layers_in_float32(programs: dict[str, Path]) -> No
     assert kept == {"network.encoder.conv1.0"} and len(convs) > len(kept)
 
 
+def test_an_int8_export_prints_its_one_line(tiny_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """The calibrators' progress (ONNX Runtime prints "Collecting tensor data ...") does not reach the console."""
+    capsys.readouterr()
+    out = tmp_path / "vo-int8.onnx"
+    assert dvo(["export", "--ckpt", str(tiny_run), "--format", "onnx", "--out", str(out), "--precision", "int8",
+                "--calibration-windows", "1"]) == 0
+    printed = capsys.readouterr()
+    assert printed.out.splitlines() == [printed.out.strip()] and printed.out.startswith(f"{out}: onnx int8")
+    assert printed.err == ""
+
+
 def test_layer_names_of_the_optimised_graph() -> None:
     assert layer_of("ConvBnFusion_W_network.refining.fuse.0.0.weight_token_4") == "network.refining.fuse.0.0"
     assert layer_of("network.tracking.U.gates.weight") == "network.tracking.U.gates"

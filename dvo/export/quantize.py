@@ -14,6 +14,8 @@ symbolic shape inference fails on the exported graph. The calibration data is st
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 import re
 import tempfile
@@ -185,7 +187,9 @@ def quantize_onnx(fp32: Path, path: Path, calibration: Iterable[np.ndarray], met
     root = logging.getLogger()
     level, root.level = root.level, max(root.level, logging.ERROR)  # onnxruntime advises quant_pre_process: see above
     try:
-        with tempfile.TemporaryDirectory(dir=path.parent, prefix=".dvo-int8-") as folder:
+        # redirect_stdout: the histogram calibrators print their progress ("Collecting tensor data ...")
+        with tempfile.TemporaryDirectory(dir=path.parent, prefix=".dvo-int8-") as folder, \
+                contextlib.redirect_stdout(io.StringIO()):
             optimised = _optimised(fp32, Path(folder) / "optimised.onnx")
             exclude = float_nodes(conv_layers(optimised), float_layers)
             quantize_static(optimised, path, Reader(), quant_format=QuantFormat.QDQ,
