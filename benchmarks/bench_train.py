@@ -111,8 +111,10 @@ def _lightning(cli: _Built, loader: Iterable[Any]) -> StepClock:
     return clock
 
 
-def _plain(module: VOModule, loader: Iterable[Any]) -> float:
-    """Seconds of the timed steps of a plain loop: augmentation, losses, backward, Adam, schedule."""
+def _plain(module: VOModule, loader: Iterable[Any], trainer: L.Trainer) -> float:
+    """Seconds of the timed steps of a plain loop: augmentation, losses, backward, Adam, schedule (`trainer`: the
+    one whose step budget the schedule reads; it runs nothing here)."""
+    module.trainer = trainer
     optim = module.configure_optimizers()
     optimizer, schedule = optim["optimizer"], optim["lr_scheduler"]["scheduler"]
     module.train()
@@ -152,10 +154,10 @@ def _run(runs_dir: Path, held: ExitStack) -> list[Result]:
         built = _build(runs_dir, f"lightning-{repeat}", held)
         module = copy.deepcopy(built.model)
         if repeat % 2:
-            plain.append(_plain(module, loader))
+            plain.append(_plain(module, loader, built.trainer))
         lightning.append(_timed_span(_lightning(built, loader).ends))
         if not repeat % 2:
-            plain.append(_plain(module, loader))
+            plain.append(_plain(module, loader, built.trainer))
     t_lightning, t_plain = statistics.median(lightning), statistics.median(plain)
     ratios = [a / b for a, b in zip(lightning, plain, strict=True)]  # paired: each repeat under the same load
     overhead = statistics.median(ratios) - 1
