@@ -96,9 +96,9 @@ def _build(runs_dir: Path, name: str, held: ExitStack, extra: Sequence[str] = ()
     return _Built(**CLI_OPTIONS, args=args, held=held)
 
 
-def _timed_span(ends: list[float]) -> float:
-    """Seconds of the `STEPS` steps after the warm-up, from the step end times."""
-    return ends[WARMUP + STEPS - 1] - ends[WARMUP - 1]
+def _timed_span(ends: list[float], warmup: int = WARMUP, steps: int = STEPS) -> float:
+    """Seconds of the `steps` steps after the `warmup` ones, from the step end times."""
+    return ends[warmup + steps - 1] - ends[warmup - 1]
 
 
 def _lightning(cli: _Built, loader: Iterable[Any]) -> StepClock:

@@ -31,7 +31,7 @@ import torch
 import torch.nn.functional as F
 from torch.utils.data import DataLoader
 
-from benchmarks.bench_train import ROOT, _build, _lightning
+from benchmarks.bench_train import ROOT, _build, _lightning, _timed_span
 from benchmarks.common import Result
 from dvo.export.precision import BF16_FLAGS, cpu_flags
 
@@ -74,10 +74,6 @@ def _options(precision: str, width: float, frames: int, steps: int) -> list[str]
             "--data.init_args.seq_len", str(frames), "--trainer.max_steps", str(steps)]
 
 
-def _span(ends: list[float], warmup: int, steps: int) -> float:
-    return ends[warmup + steps - 1] - ends[warmup - 1]
-
-
 def _speed(runs_dir: Path, held: ExitStack, name: str) -> list[Result]:
     width, size, frames, batch, warmup, steps, repeats, threads = SIZES[name]
     previous = torch.get_num_threads()
@@ -92,7 +88,7 @@ def _speed(runs_dir: Path, held: ExitStack, name: str) -> list[Result]:
             for precision in order:
                 built = _build(runs_dir, f"{name}-{precision}-{repeat}", held,
                                _options(precision, width, frames, warmup + steps))
-                seconds[precision].append(_span(_lightning(built, loader).ends, warmup, steps))
+                seconds[precision].append(_timed_span(_lightning(built, loader).ends, warmup, steps))
     finally:
         torch.set_num_threads(previous)
     H, W = size or (64, 192)
