@@ -1,7 +1,7 @@
 """Training loop: steps/s of `dvo fit`'s Lightning loop against a plain PyTorch loop, and the data wait.
 
 Both loops train the demo preset (`conf/demo.yaml`: `VOModule`, network width 0.125, 64x192 images,
-11-frame windows, batch 4) from the same initial weights, with the optimiser and schedule of
+11-frame windows, batch 8) from the same initial weights, with the optimiser and schedule of
 `VOModule.configure_optimizers` and the same device-side augmentation, on the same pre-collated batches
 (drawn once from the real `SyntheticDataModule`). The Lightning trainer is the one `dvo fit` builds
 (`DvoCLI`: CSV logger, `last.ckpt` every 200 steps, none of which falls in the timed steps, best.ckpt,
@@ -168,7 +168,7 @@ def _run(runs_dir: Path, held: ExitStack) -> list[Result]:
     span = _timed_span(clock.ends)
     wait = statistics.median(real.seconds[WARMUP:]) * STEPS  # Lightning fetches one batch ahead
 
-    common = f"demo preset (width 0.125, 64x192, T 11, batch 4), 1 thread, {STEPS} steps after {WARMUP}"
+    common = f"demo preset (width 0.125, 64x192, T 11, batch 8), 1 thread, {STEPS} steps after {WARMUP}"
     note = f"{common}, median of {REPEATS}"
     return [
         Result(SUITE, "lightning loop", STEPS / t_lightning, "steps/s", f"dvo fit's Trainer, validation off; {note}",

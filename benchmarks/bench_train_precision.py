@@ -5,7 +5,7 @@ wandb and the progress bar off) at two sizes, from the same initial weights on t
 two precisions alternating which goes first in each repeat; steps/s as medians, the speed-up as the median of the
 per-repeat ratios.
 
-* `demo`: the demo preset as it trains (width 1/8, 64x192, T = 11, batch 4), 1 thread.
+* `demo`: the demo preset's step (width 1/8, 64x192, T = 11) at batch 4 (the preset trains 8 a batch), 1 thread.
 * `paper`: the paper's network width (1) at 192x640 on the demo's frames resized, T = 3, batch 2 (the heads'
   batch norm needs two), every thread (a T = 11, batch 2 step takes 2 minutes on 1 thread here: too long to
   repeat).
