@@ -173,7 +173,7 @@ def _bf16_note() -> str:
     return "native bfloat16" if native else f"bfloat16 emulated by oneDNN (this CPU has no {' or '.join(BF16_FLAGS)})"
 
 
-def _demo_programs(folder: Path, data_root: Path) -> dict[str, LoadedProgram]:
+def _demo_programs(folder: Path, data_root: Path, network: LoadedNetwork) -> dict[str, LoadedProgram]:
     """The demo network's programs (`DEMO_PROGRAMS`), written by `dvo export`'s function; bf16 also on a CPU
     that `dvo export` refuses it on (its arithmetic emulated: the accuracy is bf16's)."""
     paths: dict[str, Path] = {}
@@ -182,8 +182,8 @@ def _demo_programs(folder: Path, data_root: Path) -> dict[str, LoadedProgram]:
         if precision == "bf16":
             fp32 = paths["fp32 .pt2"]
             metadata = dataclasses.replace(load_exported(fp32).metadata, precision="bf16")
-            network = load_network(DEMO_WEIGHTS).module.network
-            write_program(WindowStep(network, metadata.thresholds, torch.bfloat16), metadata, path, ExportFormat(fmt))
+            step = WindowStep(network.module.network, metadata.thresholds, torch.bfloat16)
+            write_program(step, metadata, path, ExportFormat(fmt))
         else:
             export_checkpoint(DEMO_WEIGHTS, fmt, path, precision=precision,
                               data_root=data_root if precision == "int8" else None)
@@ -230,14 +230,14 @@ def _precisions() -> list[Result]:
     inputs = _demo_inputs("precision")
     if inputs is None:
         return []
-    _, data_root, tests, sample = inputs
+    network, data_root, tests, sample = inputs
     kitti = REAL_SAMPLES[0]
     threads = torch.get_num_threads()
     note = f"{DEMO_WEIGHTS.name}, 64x192, T=11, CPU, {threads} threads"
     results = []
     with tempfile.TemporaryDirectory() as folder:
         start = time.perf_counter()
-        programs = _demo_programs(Path(folder), data_root)
+        programs = _demo_programs(Path(folder), data_root, network)
         results.append(Result(SUITE, "demo programs written", time.perf_counter() - start, "s", note))
         poses: dict[str, dict[str, np.ndarray]] = {}
         sequences = " ".join(r.name for r in tests)
